@@ -27,8 +27,9 @@ def _cmd_run(args) -> int:
           f"{ds.attrs['wall_time_s']:.1f} s ({ds.attrs['stop_reason']})")
     print(f"  time-step limits: {ds.attrs['dt_limits']} (binding: {ds.attrs['binding_limit']})")
     v0, v1 = float(ds.volume[0].sum()), float(ds.volume[-1].sum())
-    means = ", ".join(f"mean {name[5:]} {float(ds[name][-1].mean()):.4g}"
-                      for name in ("mean_u", "mean_v", "mean_c") if name in ds)
+    means = ", ".join(f"{name.replace('_', ' ')} {float(ds[name][-1].mean()):.4g}"
+                      for name in ("mean_u", "mean_v", "mean_c", "temperature", "tip_height")
+                      if name in ds)
     print(f"  gel volume {v0:.4g} -> {v1:.4g}; at the end: {means}")
     print(f"  output: {Path(out).resolve()}  (open with xarray.open_dataset)")
     return 0

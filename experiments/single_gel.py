@@ -35,7 +35,35 @@ def build_chemistry(table: dict, seed):
     if kind == "sp":
         from gels.sp import SPChemistry  # noqa: PLC0415
         return SPChemistry.from_scene(table, seed=seed)
-    raise ParameterError("chemistry.kind", kind, "one of ['passive', 'bz', 'sp']")
+    if kind == "thermal":
+        from gels.thermal import ThermalChemistry  # noqa: PLC0415
+        return ThermalChemistry.from_scene(table, seed=seed)
+    raise ParameterError("chemistry.kind", kind, "one of ['passive', 'bz', 'sp', 'thermal']")
+
+
+FILAMENT_KEYS = {"columns", "kb", "ka", "delta", "tip_length", "theta0"}
+
+
+def build_filaments(table, mesh, stretch: float):
+    """Filaments from a scene's ``[filaments]`` table (see :mod:`gels.filaments`).
+
+    ``columns`` lists lattice ``[i, j]`` of the node columns they occupy; ``delta``
+    is a number or "equilibrium" (the default: the start lattice spacing, so the
+    start state is at rest).
+    """
+    from gels.filaments import Filaments, column_chains  # noqa: PLC0415
+    require_keys(table, FILAMENT_KEYS, "filaments")
+    for key in ("columns", "kb", "ka", "tip_length"):
+        if key not in table:
+            raise ParameterError(f"filaments.{key}", None, "required")
+    delta = table.get("delta", "equilibrium")
+    if delta == "equilibrium":
+        delta = stretch
+    elif isinstance(delta, str):
+        raise ParameterError("filaments.delta", delta, "a number > 0 or 'equilibrium'")
+    return Filaments(column_chains(mesh, table["columns"]), kb=table["kb"], ka=table["ka"],
+                     delta=delta, tip_length=table["tip_length"],
+                     theta0=table.get("theta0", float(np.pi)))
 
 
 def build_gel(scene: dict, seed=None) -> Gel:
@@ -51,10 +79,16 @@ def build_gel(scene: dict, seed=None) -> Gel:
         raise ParameterError("gel.stretch", stretch, "a number > 0 or 'equilibrium'")
     chemistry = build_chemistry(scene.get("chemistry", {}), seed)
     floor = gel_table.get("floor", False)
-    if not isinstance(floor, bool):
-        raise ParameterError("gel.floor", floor, "true (bottom layer slides on a frictionless floor) or false")
+    if not (isinstance(floor, bool) or floor == "anchored"):
+        raise ParameterError("gel.floor", floor,
+                             "true (bottom layer slides on a frictionless floor), false, or "
+                             "'anchored' (bottom layer bonded to the substrate)")
+    filaments = None
+    if "filaments" in scene:
+        filaments = build_filaments(scene["filaments"], mesh, float(stretch))
     return Gel(mesh, params, chemistry, stretch=float(stretch),
-               origin=tuple(gel_table.get("origin", (0.0, 0.0, 0.0))), fix_floor=floor)
+               origin=tuple(gel_table.get("origin", (0.0, 0.0, 0.0))),
+               fix_floor=floor is True, anchor_bottom=floor == "anchored", filaments=filaments)
 
 
 def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", overrides=(),
@@ -118,7 +152,9 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
     time = np.asarray(rows.pop("time"))
     centroid = np.asarray(rows.pop("centroid"))
     units = {"volume": "L0^3", "mean_phi": "1", "min_phi": "1", "max_phi": "1",
-             "mean_u": "1", "mean_v": "1", "mean_c": "1"}
+             "mean_u": "1", "mean_v": "1", "mean_c": "1",
+             "temperature": "K", "tip_height": "L0", "tip_height_min": "L0",
+             "tip_height_max": "L0", "thickness": "L0"}
     data = {key: (("time", "gel"), np.asarray(values, dtype=float)[:, None],
                   {"units": units.get(key, "1")}) for key, values in rows.items()}
     data["centroid"] = (("time", "gel", "axis"), centroid[:, None, :], {"units": "L0"})
@@ -143,6 +179,9 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
             length_scale_m=getattr(gel.chemistry, "length_scale_m", None),
         ),
     )
+    chem_attributes = getattr(gel.chemistry, "attributes", None)
+    if chem_attributes is not None:
+        ds.attrs.update(chem_attributes())
     groups = {}
     if snaps:
         data = {"node_positions": (("snap_time", "node", "axis"), np.array([s[1] for s in snaps])),

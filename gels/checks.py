@@ -62,7 +62,9 @@ def mechanical_rate(gel, extra_force=None, iterations=60, seed=0) -> float:
     rng = np.random.default_rng(seed)
     vec = np.repeat(np.where(lat % 2 == 0, 1.0, -1.0)[:, None], 3, axis=1)
     vec = vec * np.array([1.0, 0.9, 0.8]) + 0.1 * rng.standard_normal(vec.shape)
-    if gel.fix_floor:
+    if getattr(gel, "anchor_bottom", False):
+        vec[gel.mesh.bottom_nodes] = 0.0
+    elif gel.fix_floor:
         vec[gel.mesh.bottom_nodes, 2] = 0.0
     vec /= np.linalg.norm(vec)
     rate = 0.0

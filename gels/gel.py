@@ -36,15 +36,24 @@ class Gel:
     origin : position of the lattice node (0, 0, 0) after stretching
     fix_floor : when true, nodes of the bottom layer have zero z velocity (they
         slide freely in x and y on a frictionless floor at their initial height)
+    anchor_bottom : when true, nodes of the bottom layer do not move at all (a layer
+        bonded to its substrate); implies the floor
+    filaments : a :class:`gels.filaments.Filaments` whose forces (review eq. R 18)
+        join F1 + F2 before the mobility (R 19), or None
     """
 
     def __init__(self, mesh: GelMesh, params: GelParams | None = None,
                  chemistry: Chemistry | None = None, stretch: float = 1.0,
-                 origin=(0.0, 0.0, 0.0), fix_floor: bool = False):
+                 origin=(0.0, 0.0, 0.0), fix_floor: bool = False,
+                 anchor_bottom: bool = False, filaments=None):
         self.mesh = mesh
         self.params = params if params is not None else GelParams()
         self.chemistry = chemistry if chemistry is not None else PassiveChemistry()
-        self.fix_floor = bool(fix_floor)
+        self.anchor_bottom = bool(anchor_bottom)
+        self.fix_floor = bool(fix_floor) or self.anchor_bottom
+        self.filaments = filaments
+        if filaments is not None:
+            filaments.check_mesh(mesh.n_nodes)
         ne, nn = mesh.n_elements, mesh.n_nodes
         self.node_positions = np.ascontiguousarray(
             mesh.reference_positions * float(stretch) + np.asarray(origin, dtype=np.float64))
@@ -56,6 +65,7 @@ class Gel:
         self.node_velocity = np.zeros((nn, 3))
         self.node_contrib = np.zeros((ne, 8, 3))
         self.element_min_jacobian = np.zeros(ne)
+        self._extra = np.zeros((nn, 3)) if filaments is not None else _NO_FORCE
         self.geometry_current = False
         self.update_geometry()  # before attach: a chemistry sizes its state from the volumes
         self.chemistry.attach(self)
@@ -90,20 +100,32 @@ class Gel:
         self.compute_forces()
         mesh = self.mesh
         gather_node_velocity(mesh.node_element_start, mesh.node_element, mesh.node_element_local,
-                             self.node_contrib, self.element_phi,
-                             _NO_FORCE if extra_force is None else extra_force, True,
-                             self.params.lambda0, self.params.phi0, self.node_velocity)
-        if self.fix_floor:
+                             self.node_contrib, self.element_phi, self._extra_force(extra_force),
+                             True, self.params.lambda0, self.params.phi0, self.node_velocity)
+        if self.anchor_bottom:
+            self.node_velocity[mesh.bottom_nodes] = 0.0
+        elif self.fix_floor:
             self.node_velocity[mesh.bottom_nodes, 2] = 0.0
         return self.node_velocity
 
+    def _extra_force(self, extra_force):
+        """Forces beyond F1 + F2: the caller's (contact) plus the filaments'."""
+        if self.filaments is None:
+            return _NO_FORCE if extra_force is None else extra_force
+        if extra_force is None:
+            self._extra[:] = 0.0
+        else:
+            self._extra[:] = extra_force
+        self.filaments.add_forces(self.node_positions, self._extra)
+        return self._extra
+
     def total_force(self) -> np.ndarray:
-        """F1 + F2 per node ``(nn, 3)`` for the current positions (no mobility)."""
+        """F1 + F2 (+ filament forces) per node ``(nn, 3)`` for the current positions (no mobility)."""
         self.compute_forces()
         mesh = self.mesh
         out = np.zeros((mesh.n_nodes, 3))
         gather_node_velocity(mesh.node_element_start, mesh.node_element, mesh.node_element_local,
-                             self.node_contrib, self.element_phi, _NO_FORCE, False,
+                             self.node_contrib, self.element_phi, self._extra_force(None), False,
                              self.params.lambda0, self.params.phi0, out)
         return out
 

@@ -1,0 +1,132 @@
+"""A purely thermoresponsive gel heated by the catalyst tips of its filaments.
+
+The gel has no chemistry of its own (pi_int = 0); it responds to one scene-wide
+temperature T(t) through ``chi0(T) = delta_h / T - delta_s`` (review eq. R 4, the
+R 20 values of :mod:`gels.sp` by default).  T is uniform and follows the sample
+instantly (review section on the homeostat, after R 19).  The exothermic reaction
+runs only at tips above the interface plane ``z = interface_height`` (the upper,
+reagent-filled fluid), and heat is lost to the surroundings all the time:
+
+    dT/dt = heating_rate * f_above - (T - T_ambient) / cooling_time
+
+[choice] ``f_above`` is the fraction of tips above the plane (``gate =
+"fraction"``, each tip heats the same amount) or 1 when any tip is above it
+(``gate = "any"``).  The loss is Newtonian cooling with one time constant.  With
+f held over a step the equation is linear, so the step is exact:
+``T <- T_eq + (T - T_eq) exp(-dt / cooling_time)``, ``T_eq = T_ambient +
+heating_rate * cooling_time * f``; it is stable for any dt, and the time step only
+sets how finely the tip crossings are resolved.  The tips are read at the start of
+the step, like the rest of the explicit update.  T can never exceed
+``T_ambient + heating_rate * cooling_time``, which must stay below 373.15 K.
+
+The new T enters the gel by ``gel.params = gel.params.replace(temperature=T)``, so
+the recorded parameters are always the ones in force.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gels.chemistry import Chemistry
+from gels.errors import ParameterError, StabilityError, require_finite
+
+_GATES = ("fraction", "any")
+
+
+class ThermalChemistry(Chemistry):
+    """Scene-wide temperature driven by the tips of the gel's filaments.
+
+    interface_height : z of the plane above which the tips heat (L0)
+    heating_rate : temperature rise per T0 with every tip above the plane, >= 0 (K/T0)
+    cooling_time : relaxation time towards ``ambient``, > 0 (T0)
+    ambient : ambient temperature (K); default the gel's start temperature
+    gate : "fraction" or "any" (see the module text)
+    """
+
+    name = "thermal"
+    integrator = "exact"
+
+    def __init__(self, interface_height, heating_rate, cooling_time, ambient=None,
+                 gate="fraction"):
+        self.interface_height = require_finite("chemistry.interface_height", interface_height)
+        self.heating_rate = require_finite("chemistry.heating_rate", heating_rate)
+        if self.heating_rate < 0.0:
+            raise ParameterError("chemistry.heating_rate", heating_rate, "heating_rate >= 0 K/T0")
+        self.cooling_time = require_finite("chemistry.cooling_time", cooling_time)
+        if not self.cooling_time > 0.0:
+            raise ParameterError("chemistry.cooling_time", cooling_time, "cooling_time > 0 T0")
+        self.ambient = None if ambient is None else require_finite("chemistry.ambient", ambient)
+        if gate not in _GATES:
+            raise ParameterError("chemistry.gate", gate, f"one of {list(_GATES)}")
+        self.gate = gate
+        self.temperature = None
+
+    @classmethod
+    def from_scene(cls, table, seed=None):
+        table = dict(table)
+        table.pop("kind", None)
+        allowed = {"interface_height", "heating_rate", "cooling_time", "ambient", "gate"}
+        for key in table:
+            if key not in allowed:
+                raise ParameterError(f"chemistry.{key}", table[key], f"one of {sorted(allowed)}")
+        for key in ("interface_height", "heating_rate", "cooling_time"):
+            if key not in table:
+                raise ParameterError(f"chemistry.{key}", None, "a number (required)")
+        return cls(**table)
+
+    def attach(self, gel):
+        if gel.filaments is None:
+            raise ParameterError("filaments", None, "a thermal gel needs filaments (their tips heat it)")
+        if gel.params.temperature is None:
+            raise ParameterError("gel.params.temperature", None,
+                                 "a temperature with delta_h and delta_s (chi0 follows T)")
+        self.temperature = float(gel.params.temperature)
+        if self.ambient is None:
+            self.ambient = self.temperature
+        if not 273.15 <= self.ambient <= 373.15:
+            raise ParameterError("chemistry.ambient", self.ambient, "273.15 <= ambient <= 373.15 K")
+        hottest = self.ambient + self.heating_rate * self.cooling_time
+        if hottest > 373.15:
+            raise ParameterError("chemistry.heating_rate", self.heating_rate,
+                                 f"ambient + heating_rate * cooling_time <= 373.15 K "
+                                 f"(here {hottest:.2f} K)")
+        lattice_k = np.rint(gel.mesh.reference_positions[:, 2]).astype(np.int64)
+        self._top = np.flatnonzero(lattice_k == lattice_k.max())
+        self._bottom = gel.mesh.bottom_nodes
+
+    def interaction(self, gel):
+        return super().interaction(gel)  # pi_int = 0: the gel is purely thermal
+
+    def fraction_above(self, gel) -> float:
+        above = gel.filaments.tips(gel.node_positions)[:, 2] > self.interface_height
+        if self.gate == "any":
+            return float(above.any())
+        return float(above.mean())
+
+    def step(self, gel, dt, time, step=None):
+        f = self.fraction_above(gel)
+        t_eq = self.ambient + self.heating_rate * self.cooling_time * f
+        self.temperature = t_eq + (self.temperature - t_eq) * math.exp(-dt / self.cooling_time)
+        if not np.isfinite(self.temperature):
+            raise StabilityError("non_finite_temperature", where="scene", step=step, time=time,
+                                 value=self.temperature, limit="finite", hint="a bug: report it")
+        gel.params = gel.params.replace(temperature=self.temperature)
+
+    def attributes(self) -> dict:
+        """Scalars a run records as dataset attributes."""
+        return {"interface_height": self.interface_height, "heating_rate": self.heating_rate,
+                "cooling_time": self.cooling_time, "ambient": self.ambient, "gate": self.gate}
+
+    def record(self, gel):
+        z = gel.filaments.tips(gel.node_positions)[:, 2]
+        pos = gel.node_positions
+        return {
+            "temperature": self.temperature,
+            "tip_height": float(z.mean()),
+            "tip_height_min": float(z.min()),
+            "tip_height_max": float(z.max()),
+            "fraction_above": float((z > self.interface_height).mean()),
+            "thickness": float(pos[self._top, 2].mean() - pos[self._bottom, 2].mean()),
+        }
