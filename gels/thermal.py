@@ -41,15 +41,18 @@ class ThermalChemistry(Chemistry):
     interface_height : z of the plane above which the tips heat (L0)
     heating_rate : temperature rise per T0 with every tip above the plane, >= 0 (K/T0)
     cooling_time : relaxation time towards ``ambient``, > 0 (T0)
-    ambient : ambient temperature (K); default the gel's start temperature
+    ambient : ambient temperature (K); default the gel's temperature
     gate : "fraction" or "any" (see the module text)
+    start_temperature : T at t = 0 (K); default the gel's temperature (the one its
+        parameters and start state were built at); another value starts the same
+        system from another point (T, z_tip)
     """
 
     name = "thermal"
     integrator = "exact"
 
     def __init__(self, interface_height, heating_rate, cooling_time, ambient=None,
-                 gate="fraction"):
+                 gate="fraction", start_temperature=None):
         self.interface_height = require_finite("chemistry.interface_height", interface_height)
         self.heating_rate = require_finite("chemistry.heating_rate", heating_rate)
         if self.heating_rate < 0.0:
@@ -61,13 +64,16 @@ class ThermalChemistry(Chemistry):
         if gate not in _GATES:
             raise ParameterError("chemistry.gate", gate, f"one of {list(_GATES)}")
         self.gate = gate
+        self.start_temperature = (None if start_temperature is None else
+                                  require_finite("chemistry.start_temperature", start_temperature))
         self.temperature = None
 
     @classmethod
     def from_scene(cls, table, seed=None):
         table = dict(table)
         table.pop("kind", None)
-        allowed = {"interface_height", "heating_rate", "cooling_time", "ambient", "gate"}
+        allowed = {"interface_height", "heating_rate", "cooling_time", "ambient", "gate",
+                   "start_temperature"}
         for key in table:
             if key not in allowed:
                 raise ParameterError(f"chemistry.{key}", table[key], f"one of {sorted(allowed)}")
@@ -82,12 +88,16 @@ class ThermalChemistry(Chemistry):
         if gel.params.temperature is None:
             raise ParameterError("gel.params.temperature", None,
                                  "a temperature with delta_h and delta_s (chi0 follows T)")
-        self.temperature = float(gel.params.temperature)
         if self.ambient is None:
-            self.ambient = self.temperature
-        if not 273.15 <= self.ambient <= 373.15:
-            raise ParameterError("chemistry.ambient", self.ambient, "273.15 <= ambient <= 373.15 K")
-        hottest = self.ambient + self.heating_rate * self.cooling_time
+            self.ambient = float(gel.params.temperature)
+        for name in ("ambient", "start_temperature"):
+            value = getattr(self, name)
+            if value is not None and not 273.15 <= value <= 373.15:
+                raise ParameterError(f"chemistry.{name}", value, f"273.15 <= {name} <= 373.15 K")
+        if self.start_temperature is not None:
+            gel.params = gel.params.replace(temperature=self.start_temperature)
+        self.temperature = float(gel.params.temperature)
+        hottest = max(self.ambient + self.heating_rate * self.cooling_time, self.temperature)
         if hottest > 373.15:
             raise ParameterError("chemistry.heating_rate", self.heating_rate,
                                  f"ambient + heating_rate * cooling_time <= 373.15 K "
