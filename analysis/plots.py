@@ -13,6 +13,8 @@ notebook the returned figure displays as usual.
   non-rotating assemblies.
 * :func:`plot_floor_snapshot`: u near the floor with gel outlines, if the dataset (or
   a group of the file) holds ``snapshot_u_floor(snap_time, x, y)``; None otherwise.
+* :func:`plot_top_view`: a lone gel's top layer coloured by phi (or another field).
+* :func:`plot_homeostat`: tip height against T and both against time (thermal gel).
 
 Knows nothing about simulations: reads datasets only.
 """
@@ -256,4 +258,42 @@ def plot_top_view(source, path=None, snap_index: int = -1, variable: str = "elem
     fig.colorbar(coll, ax=ax, label=variable.replace("element_", ""))
     t = float(snap["snap_time"].values[snap_index])
     ax.set_title(title or f"top view at t = {t:g} T0")
+    return _finish(fig, path)
+
+
+def plot_homeostat(ds: xr.Dataset, path=None, title: str | None = None) -> Figure:
+    """The homeostat's cycle (the review's Fig. 4b-d) from a thermal-gel run.
+
+    Left: tip height against T, heating (T rising) and cooling records in two
+    colours, the interface plane as a line and the start marked.  Right: tip height
+    and T against time on twin axes, with the plane.
+    """
+    from analysis.homeostat import _series, interface_height
+    t, temp, z = _series(ds)
+    level = interface_height(ds)
+    fig = Figure(figsize=(11.0, 4.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax, bx = fig.subplots(1, 2)
+    heating = np.r_[np.diff(temp) > 0, False]
+    ax.plot(temp, z, color="0.8", lw=0.8)
+    ax.plot(np.where(heating, temp, np.nan), np.where(heating, z, np.nan), ".", ms=2,
+            color="tab:red", label="T rising (tips heat)")
+    ax.plot(np.where(~heating, temp, np.nan), np.where(~heating, z, np.nan), ".", ms=2,
+            color="tab:blue", label="T falling")
+    ax.plot(temp[0], z[0], "ko", ms=5, label="start")
+    ax.axhline(level, color="tab:green", lw=1.0, label="interface")
+    ax.set_xlabel("T [K]")
+    ax.set_ylabel("tip height [L0]")
+    ax.legend(fontsize="small")
+    ax.set_title("tip height against temperature")
+    bx.plot(t, z, color="k", lw=1.0, label="tip height")
+    bx.axhline(level, color="tab:green", lw=1.0)
+    bx.set_xlabel("time [T0]")
+    bx.set_ylabel("tip height [L0]")
+    cx = bx.twinx()
+    cx.plot(t, temp, color="tab:red", lw=1.0, label="T")
+    cx.set_ylabel("T [K]", color="tab:red")
+    bx.set_title("tip height (black) and T (red) against time")
+    if title:
+        fig.suptitle(title)
     return _finish(fig, path)
