@@ -21,6 +21,31 @@ the step, like the rest of the explicit update.  T can never exceed
 
 The new T enters the gel by ``gel.params = gel.params.replace(temperature=T)``, so
 the recorded parameters are always the ones in force.
+
+What sustains the cycle (measured on the ``thermal-filaments`` scene; tests in
+``tests/test_thermal_gel.py``).  The heating is a switch on the tip height, and the
+tip height answers T through the gel's relaxation, a lag: a switch acting through
+two lags (T integrates the heating, the gel follows T) gives oscillations that
+shrink onto the plane.  With R 20's chi1 = 0.518 the volume transition is
+continuous and that is what happens: one overshoot, then the tips sit on the plane
+within 4e-4 L0 and T within 0.02 K.  A limit cycle needs the tip height to be
+double-valued in T, the bistability the review names; here it comes from a
+first-order volume transition (chi1 = 0.7: swollen and collapsed states coexist
+for 300.5-301.75 K in free swelling).  Then the cycle (period 58.4 T0, T between
+300.07 and 302.56 K, tips between 6.25 and 7.12 L0) is reached within two periods
+from a swollen, a hot and a collapsed start; at the same T the tips are higher
+while T rises (the gel still swollen) than while it falls.  Raising the plane
+shortens the cycle and narrows it, until above about 6.9 L0 the swollen branch
+reaches the plane and the system settles; heating faster shortens it.
+
+A layer bonded to its substrate (``anchor_bottom``) with chi1 = 0.7 inverts elements
+during the collapse on this mesh (measured at 304 K, with or without filaments):
+the bonded bottom cannot shrink while the rest collapses to phi 0.4-0.55, and a
+real layer would crease.  The scene lets the layer slide on the floor instead.
+Filaments much stiffer than the gel also invert elements next to them during the
+collapse, since the angle term gives no linear bending stiffness (see
+:mod:`gels.filaments`): in the scene kb = ka = 0.01 stops at t = 121 T0, while
+0.002 and 0.005 run; the scene uses 0.001.
 """
 
 from __future__ import annotations

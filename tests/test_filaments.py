@@ -194,3 +194,17 @@ def test_embedded_filament_resists_only_finite_bends():
     assert 0.0 < small[1][0] < small[0][0]
     assert 1.0 - small[1][0] / small[0][0] < 0.08
     assert 1.0 - large[1][0] / large[0][0] > 0.15
+
+
+def test_anchored_bottom_does_not_move_while_a_floor_lets_it_slide():
+    """A bonded layer keeps its bottom nodes in place; a floor only stops them falling."""
+    mesh = box_mesh((4, 3, 3))
+    shrink = GelParams(chi0=0.6)  # far from equilibrium at stretch 1.2: every node is pushed
+    anchored = Gel(mesh, shrink, stretch=1.2, anchor_bottom=True)
+    floor = Gel(mesh, shrink, stretch=1.2, fix_floor=True)
+    bottom = mesh.bottom_nodes
+    va, vf = anchored.compute_velocity(), floor.compute_velocity()
+    assert anchored.fix_floor and np.all(va[bottom] == 0.0)
+    assert np.all(vf[bottom, 2] == 0.0) and np.abs(vf[bottom, :2]).max() > 1e-3
+    others = np.setdiff1d(np.arange(mesh.n_nodes), bottom)
+    np.testing.assert_array_equal(va[others], vf[others])
