@@ -38,10 +38,14 @@ while T rises (the gel still swollen) than while it falls.  Raising the plane
 shortens the cycle and narrows it, until above about 6.9 L0 the swollen branch
 reaches the plane and the system settles; heating faster shortens it.
 
-A layer bonded to its substrate (``anchor_bottom``) with chi1 = 0.7 inverts elements
-during the collapse on this mesh (measured at 304 K, with or without filaments):
-the bonded bottom cannot shrink while the rest collapses to phi 0.4-0.55, and a
-real layer would crease.  The scene lets the layer slide on the floor instead.
+The filaments shape the cycle through their bonds, which resist the vertical
+shrinking: without filament forces (kb = ka = 0) the period is 47.4 T0 and the T
+amplitude 2.17 K, with bonds only (ka = 0) 58.34 T0 and 2.49 K, the same as with
+the angle term, which a straight filament does not feel.  A layer bonded to its
+substrate (``anchor_bottom``) oscillates too (period 63.4 T0), but held at 304 K,
+past the collapse, a bonded 12 x 4 x 6 element layer inverts elements (with or
+without filaments): its bottom cannot shrink while the rest collapses to phi
+0.4-0.55, where a real layer would crease.  The scene lets the layer slide.
 Filaments much stiffer than the gel also invert elements next to them during the
 collapse, since the angle term gives no linear bending stiffness (see
 :mod:`gels.filaments`): in the scene kb = ka = 0.01 stops at t = 121 T0, while

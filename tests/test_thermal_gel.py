@@ -112,6 +112,16 @@ def test_interface_height_and_heating_rate_trends():
     assert by_rate[0]["temperature_amplitude"] < by_rate[1]["temperature_amplitude"]
 
 
+@pytest.mark.slow
+def test_filament_bonds_lengthen_the_cycle_and_the_angle_term_does_not_matter(default_cycle):
+    """Measured: 47.4 T0 without filament forces, 58.3 with bonds only, 58.4 with both."""
+    bare = cycle_summary(_run("filaments.kb=0", "filaments.ka=0"))
+    bonds = cycle_summary(_run("filaments.ka=0"))
+    full = cycle_summary(default_cycle)
+    assert bare["period"] < 0.9 * full["period"]
+    assert bonds["period"] == pytest.approx(full["period"], rel=0.01)
+
+
 def test_continuous_transition_settles_on_the_plane():
     """With R 20's chi1 = 0.518 (a continuous transition) the relay loop stops oscillating.
 
