@@ -21,6 +21,7 @@ from gels.errors import ParameterError, StabilityError
 from gels.stepping import SingleGelStepper
 
 RUN_KEYS = {"dt", "t_end", "record_every", "mechanics_substeps", "check_every", "limit_every",
+            "limit_phi_change",
             "snapshot_every"}
 
 
@@ -106,7 +107,8 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
     stepper = SingleGelStepper(gel, run.get("dt", 0.1),
                                mechanics_substeps=run.get("mechanics_substeps", 1),
                                check_every=run.get("check_every", 1),
-                               limit_every=run.get("limit_every", 200))
+                               limit_every=run.get("limit_every", 200),
+                               limit_phi_change=run.get("limit_phi_change") or None)
     rows: dict[str, list] = {"time": [], "volume": [], "mean_phi": [], "min_phi": [],
                              "max_phi": [], "centroid": []}
     chem_record = getattr(gel.chemistry, "record", None)

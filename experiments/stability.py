@@ -35,6 +35,8 @@ class Case:
     dt: float = 0.02
     t_end: float = 100.0
     world: str | None = None  # "contact" or "wall": a two-gel or wall world
+    scene: str | None = None  # a lone-gel scene, run with its own [run] settings
+    overrides: tuple = ()
 
 
 CASES = [
@@ -58,7 +60,32 @@ CASES = [
     Case("dt_above_transport_limit", "dt_above_transport_limit", dt=0.5),
     Case("gels_pressed_into_contact", "stable", world="contact", t_end=40.0),
     Case("gel_against_side_wall", "stable", world="wall", t_end=40.0),
+    # heating 5x faster collapses the gel within a few steps: with the limit estimated
+    # every 200 steps only, an element inverts (the check stops the run); re-estimating
+    # it whenever an element's phi moved 10 % keeps the run stable
+    Case("homeostat_fast_heating_1.0", "inverted_element", scene="thermal-filaments",
+         overrides=("chemistry.heating_rate=1.0",), t_end=200.0),
+    Case("homeostat_fast_heating_1.0_limit_phi_change", "stable", scene="thermal-filaments",
+         overrides=("chemistry.heating_rate=1.0", "run.limit_phi_change=0.1"), t_end=200.0),
+    Case("homeostat_stiff_filaments_0.01", "inverted_element", scene="thermal-filaments",
+         overrides=("filaments.kb=0.01", "filaments.ka=0.01"), t_end=200.0),
+    Case("homeostat_dt_above_collapsed_limit", "dt_above_mechanical_limit",
+         scene="thermal-filaments",
+         overrides=("run.dt=0.1", "run.mechanics_substeps=1", "run.limit_every=50"),
+         t_end=200.0),
 ]
+
+
+def _scene_gel(case):
+    from experiments.scenes import load_scene
+    from experiments.single_gel import build_gel
+    _, scene, _ = load_scene(case.scene, case.overrides)
+    run = scene.get("run", {})
+    stepper = SingleGelStepper(build_gel(scene), run.get("dt", case.dt),
+                               mechanics_substeps=run.get("mechanics_substeps", "auto"),
+                               limit_every=run.get("limit_every", 200),
+                               limit_phi_change=run.get("limit_phi_change") or None)
+    return stepper
 
 
 def _lone_gel(case):
@@ -97,6 +124,12 @@ def _sane(gels, world=None):
     problems = []
     for gi, g in enumerate(gels):
         g.ensure_geometry()
+        if not np.isfinite(g.node_positions).all():
+            problems.append(f"gel {gi}: non-finite positions")
+        if not (0 < g.element_phi.min() and g.element_phi.max() < 1):
+            problems.append(f"gel {gi}: phi outside (0, 1)")
+        if getattr(g.chemistry, "U", None) is None:
+            continue
         u = g.chemistry.U / g.element_volume
         v = g.chemistry.W / g.element_volume
         if not (np.isfinite(u).all() and np.isfinite(v).all()):
@@ -105,8 +138,6 @@ def _sane(gels, world=None):
             problems.append(f"gel {gi}: negative u {u.min():.3g} or v {v.min():.3g}")
         if max(u.max(), v.max()) > 10.0:
             problems.append(f"gel {gi}: u or v above 10")
-        if not (0 < g.element_phi.min() and g.element_phi.max() < 1):
-            problems.append(f"gel {gi}: phi outside (0, 1)")
     if world is not None and world.budget["max_step_residual"] > 1e-12:
         problems.append(f"budget residual {world.budget['max_step_residual']:.3g}")
     return problems
@@ -120,6 +151,11 @@ def run_case(case: Case) -> dict:
             world = _world(case)
             world.run(case.t_end)
             gels = world.gels
+        elif case.scene:
+            world = None
+            stepper = _scene_gel(case)
+            gels = [stepper.gel]
+            stepper.run(case.t_end)
         else:
             world = None
             gel = _lone_gel(case)

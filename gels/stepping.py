@@ -10,7 +10,11 @@ equal sub-steps when the mechanical limit is smaller than ``dt``.
 mechanical limit stops the run with ``dt_above_mechanical_limit``) or ``"auto"``
 (sub-cycle with ``n_sub = ceil(dt / (safety * limit))``).  The limit is
 re-estimated every ``limit_every`` steps because the stiffness changes as the gel
-swells.  The chemistry's own limits (``dt_limits``: transport, and the reaction
+swells, and, with ``limit_phi_change`` set, also as soon as some element's phi has
+changed by more than that fraction since the last estimate (a collapsing gel
+stiffens within a few steps; the check costs one pass over the elements, each
+estimate about 120 force evaluations).  In a scene's ``[run]`` table
+``limit_phi_change = false`` (or 0, the default) leaves it off.  The chemistry's own limits (``dt_limits``: transport, and the reaction
 for explicit Euler) are checked at the same times; :attr:`limits` holds them all
 and :attr:`binding_limit` names the smallest.  The multi-gel world in :mod:`chemotaxis` has its own loop; this one is
 for a lone gel.
@@ -29,7 +33,7 @@ from gels.threads import threads_for
 
 class SingleGelStepper:
     def __init__(self, gel, dt, *, mechanics_substeps=1, safety=0.5, check_every=1,
-                 limit_every=200, label="gel 0"):
+                 limit_every=200, limit_phi_change=None, label="gel 0"):
         self.gel = gel
         self.dt = require_finite("dt", dt)
         if self.dt <= 0.0:
@@ -49,6 +53,14 @@ class SingleGelStepper:
                 raise ParameterError(name, value, "an integer >= 1")
         self.check_every = int(check_every)
         self.limit_every = int(limit_every)
+        if limit_phi_change is not None:
+            limit_phi_change = require_finite("limit_phi_change", limit_phi_change)
+            if not 0.0 < limit_phi_change < 1.0:
+                raise ParameterError("limit_phi_change", limit_phi_change,
+                                     "0 < limit_phi_change < 1, or None (off)")
+        self.limit_phi_change = limit_phi_change
+        self._phi_at_limit = None
+        self.limit_estimates = 0
         self.label = label
         self.step_count = 0
         self.time = 0.0
@@ -61,6 +73,9 @@ class SingleGelStepper:
     def _refresh_limit(self):
         """Re-estimate the limits; stop if dt exceeds a limit that cannot be sub-cycled."""
         self.mechanical_limit = mechanical_dt_limit(self.gel)
+        self.limit_estimates += 1
+        if self.limit_phi_change is not None:
+            self._phi_at_limit = self.gel.element_phi.copy()
         limits = {"mechanics": self.mechanical_limit}
         chem_limits = getattr(self.gel.chemistry, "dt_limits", None)
         if chem_limits is not None:
@@ -92,6 +107,8 @@ class SingleGelStepper:
         if self.step_count % self.limit_every == 0:
             self._refresh_limit()
         gel.compute_velocity()  # geometry, pressure and velocity at the start of the step
+        if self._phi_at_limit is not None and self._phi_changed():
+            self._refresh_limit()  # leaves the velocity of the current state computed
         if self.step_count % self.check_every == 0:
             self._check()
         chem_step = getattr(gel.chemistry, "step", None)
@@ -104,6 +121,10 @@ class SingleGelStepper:
             gel.move_nodes(h)
         self.step_count += 1
         self.time = self.step_count * self.dt
+
+    def _phi_changed(self) -> bool:
+        phi, ref = self.gel.element_phi, self._phi_at_limit
+        return bool(np.max(np.abs(phi - ref) / ref) > self.limit_phi_change)
 
     def _check(self) -> None:
         gel = self.gel

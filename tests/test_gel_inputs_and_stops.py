@@ -128,3 +128,19 @@ def test_checks_name_inverted_elements_and_phi_out_of_range():
     gel.node_positions[0, 0] = np.nan
     with pytest.raises(StabilityError, match="non_finite_positions"):
         check_mechanics(gel)
+
+
+def test_phi_change_trigger_validates_and_re_estimates_the_limit():
+    gel = Gel(box_mesh((3, 3, 3)), GelParams(), stretch=1.0)  # swells a lot from phi0
+    for bad in (0.0, 1.0, -0.1, float("nan")):
+        with pytest.raises(ParameterError, match="limit_phi_change"):
+            SingleGelStepper(gel, 0.01, limit_phi_change=bad)
+    plain = SingleGelStepper(gel, 0.05, mechanics_substeps="auto", limit_every=1000)
+    plain.run(20.0)
+    gel = Gel(box_mesh((3, 3, 3)), GelParams(), stretch=1.0)
+    trig = SingleGelStepper(gel, 0.05, mechanics_substeps="auto", limit_every=1000,
+                            limit_phi_change=0.1)
+    trig.run(20.0)
+    assert plain.limit_estimates == 1
+    # phi falls from 0.139 towards 0.068: at least ln(2)/ln(1/0.9) ~ 6 re-estimates
+    assert trig.limit_estimates >= 6
