@@ -30,6 +30,7 @@ import numpy as np
 from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, probe_stencils,
                                  solution_fluxes, spread_to_grid)
 from chemotaxis.occupancy import cells_inside_surface, nearest_points
+from chemotaxis.state_checks import all_finite, mechanics_ok, overlap_free
 from gels.checks import check_mechanics, mechanical_dt_limit
 from gels.errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
@@ -94,6 +95,13 @@ class World:
         self.check_every = int(check_every)
         self.limit_every = int(limit_every)
         self.slots = [_GelSlot(g) for g in self.gels]
+        counts = [g.mesh.n_nodes for g in self.gels]
+        self._node_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        self._all_triangles = np.ascontiguousarray(
+            np.concatenate([s.triangles for s in self.slots]), dtype=np.int64)
+        self._triangle_start = np.concatenate(
+            [[0], np.cumsum([s.triangles.shape[0] for s in self.slots])]).astype(np.int64)
+        self._state_current = False  # velocities and contact forces of the current nodes
         for g in self.gels:
             g.fix_floor = True
         if grid is not None:
@@ -299,6 +307,32 @@ class World:
         self.timers["gels"] += t2 - t1
 
     def check(self):
+        """The stop checks on the current state; one compiled pass each when it passes.
+
+        :mod:`chemotaxis.state_checks` answers yes or no; only a failing state runs the
+        Python checks, which raise the detailed error (the same one, in the same order).
+        """
+        if not self._state_passes():
+            self._check_detailed()
+
+    def _state_passes(self):
+        for s in self.slots:
+            g = s.gel
+            g.ensure_geometry()
+            if not mechanics_ok(g.node_positions, g.element_min_jacobian, g.element_phi):
+                return False
+            state_ok = getattr(g.chemistry, "state_ok", None)
+            if state_ok is None or not state_ok(g):
+                return False
+        if self.contact is not None:
+            lx, ly, lz = (float(x) for x in self.contact.box)
+            stacked = np.concatenate([g.node_positions for g in self.gels])
+            if not overlap_free(stacked, self._node_start, self._all_triangles,
+                                self._triangle_start, lx, ly, lz, 1e-9):
+                return False
+        return self.grid is None or bool(all_finite(self.grid.u.reshape(-1)))
+
+    def _check_detailed(self):
         for gi, s in enumerate(self.slots):
             check_mechanics(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
             s.gel.chemistry.check(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
@@ -325,10 +359,12 @@ class World:
 
     def _step(self):
         import time as _t
-        if self.step_count % self.limit_every == 0:
+        # the state at the current nodes: left by the last step (it moved the nodes and
+        # computed it for the occupancy update), or computed here on the first step
+        if not getattr(self, "_state_current", False):
             self._mechanics_state()
-            self.refresh_limits()
-        self._mechanics_state()
+        if self.step_count % self.limit_every == 0:
+            self.refresh_limits()  # leaves the state of the current nodes as it found it
         if self.step_count % self.check_every == 0:
             self.check()
         before = self.budget["gels"] + self.budget["solution"]  # the totals after the last step
@@ -351,11 +387,17 @@ class World:
                 self._mechanics_state()
             for s in self.slots:
                 s.gel.move_nodes(h)
+        self._state_current = False
         t4 = _t.perf_counter()
+        # the next step's mechanics state (positions and W are final for this step): its
+        # geometry serves the hand-over below, so the gels are not measured twice
+        self._mechanics_state()
+        self._state_current = True
+        t4b = _t.perf_counter()
         if self.grid is not None:
             self.update_occupancy()
         t5 = _t.perf_counter()
-        self.timers["exchange"] += (t1 - t0) + (t5 - t4)
+        self.timers["exchange"] += (t1 - t0) + (t5 - t4b)
         self.timers["gels"] += (t2 - t1) + (t4 - t3)
         self.timers["solution"] += t3 - t2
         self._account(before, reaction_gels)

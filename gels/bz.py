@@ -34,7 +34,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from gels.bz_params import BZParams
-from gels.bz_reaction import (check_reaction_state, integrate_reaction, reaction_dt_limit,
+from gels.bz_reaction import (amounts_state_ok, check_reaction_state, integrate_reaction, reaction_dt_limit,
                               reaction_scheme)
 from gels.chemistry import Chemistry
 from gels.errors import ParameterError, require_finite
@@ -217,6 +217,11 @@ class BZChemistry(Chemistry):
         u, v = self.concentrations(gel)
         check_reaction_state(u, v, gel.element_phi, self.params.q, step=step, time=time,
                              gel=label.replace("gel ", ""))
+
+    def state_ok(self, gel) -> bool:
+        """True when :meth:`check` would pass (one compiled pass; the geometry must be current)."""
+        return bool(amounts_state_ok(self.U, self.W, gel.element_volume, gel.element_phi,
+                                     float(self.params.q)))
 
     # -- limits ---------------------------------------------------------------
     def _cycle_reaction_limit(self, phi):

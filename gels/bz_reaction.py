@@ -558,6 +558,24 @@ def first_bad_element(u, v, phi, q):
     return -1
 
 
+@njit(cache=True, error_model="numpy")
+def amounts_state_ok(amount_u, amount_v, element_volume, element_phi, q):
+    """True when :func:`check_reaction_state` would pass on ``u = U/V``, ``v = W/V``.
+
+    One pass over the amounts (no temporaries); the yes/no form of the check for
+    the world's every-step checks.  NaN fails, as in the check.
+    """
+    for m in range(amount_u.shape[0]):
+        u = amount_u[m] / element_volume[m]
+        v = amount_v[m] / element_volume[m]
+        if not (math.isfinite(u) and math.isfinite(v)):
+            return False
+        a = 1.0 - element_phi[m]
+        if u <= -q * a * a:
+            return False
+    return True
+
+
 def check_reaction_state(u, v, phi, q, *, step=None, time=None, gel=None):
     """Raise :class:`StabilityError` if any element is non-finite or has u <= -q a^2.
 
