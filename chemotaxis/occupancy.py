@@ -46,7 +46,12 @@ def _edge_owns(ia, ax, ay, ib, bx, by, px, py):
 
 
 @njit(cache=True)
-def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, fill):
+def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, width):
+    """Record every triangle's crossing of the column centres under it (module docstring).
+
+    ``counts[col]`` counts all crossings of a column; the first ``width`` are stored in
+    ``zs`` (heights) and ``signs`` (+1 entering, -1 leaving), in triangle order.
+    """
     for t in range(triangles.shape[0]):
         a = triangles[t, 0]
         b = triangles[t, 1]
@@ -78,13 +83,13 @@ def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, 
                         and _edge_owns(c, cx, cy, a, ax, ay, px, py)):
                     continue
                 col = (i - i0) * nj + (j - j0)
-                if fill:
+                k = counts[col]
+                if k < width:
                     wa = ((bx - px) * (cy - py) - (by - py) * (cx - px)) / area
                     wb = ((cx - px) * (ay - py) - (cy - py) * (ax - px)) / area
                     wc = 1.0 - wa - wb
                     z = (wa * node_positions[a, 2] + wb * node_positions[b, 2]
                          + wc * node_positions[c, 2])
-                    k = counts[col]
                     zs[col, k] = z
                     signs[col, k] = sign
                 counts[col] += 1
@@ -113,14 +118,16 @@ def cells_inside_surface(node_positions, triangles, h, nx, ny, nz):
     ni = i1 - i0 + 1
     nj = j1 - j0 + 1
     counts = np.zeros(ni * nj, dtype=np.int64)
-    dummy_z = np.zeros((1, 1))
-    dummy_s = np.zeros((1, 1), dtype=np.int64)
-    _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, dummy_z, dummy_s, False)
-    width = max(counts.max(), 1)
-    zs = np.empty((ni * nj, width))
-    signs = np.empty((ni * nj, width), dtype=np.int64)
-    counts[:] = 0
-    _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, True)
+    width = 8  # crossings per column; a closed surface over a column has 2, a fold 4
+    while True:
+        zs = np.empty((ni * nj, width))
+        signs = np.empty((ni * nj, width), dtype=np.int64)
+        _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, width)
+        most = counts.max()
+        if most <= width:
+            break
+        width = most  # a column with more crossings than the buffer: once more, wider
+        counts[:] = 0
     out = np.empty(ni * nj * (k1 - k0 + 1), dtype=np.int64)
     n_out = 0
     for col in range(ni * nj):
@@ -178,3 +185,31 @@ def winding_number_reference(points, node_positions, triangles):
     den = (la * lb * lc + np.einsum("pti,pti->pt", a, b) * lc
            + np.einsum("pti,pti->pt", b, c) * la + np.einsum("pti,pti->pt", c, a) * lb)
     return (2.0 * np.arctan2(num, den)).sum(axis=1) / (4.0 * np.pi)
+
+
+@njit(cache=True)
+def cells_inside_surfaces(positions, node_start, triangles, triangle_start, h, nx, ny, nz):
+    """:func:`cells_inside_surface` for several gels in one call.
+
+    ``positions`` stacks the nodes of all gels (gel g in rows
+    ``node_start[g]:node_start[g + 1]``), ``triangles`` their surfaces (rows
+    ``triangle_start[g]:triangle_start[g + 1]``, each in its gel's own node numbering).
+    Returns ``(cells, start)``: gel g's cells, in the order of the single-gel kernel,
+    are ``cells[start[g]:start[g + 1]]``.
+    """
+    n_gels = node_start.shape[0] - 1
+    start = np.zeros(n_gels + 1, dtype=np.int64)
+    out = np.empty(1024, dtype=np.int64)
+    n = 0
+    for g in range(n_gels):
+        mine = cells_inside_surface(positions[node_start[g]:node_start[g + 1]],
+                                    triangles[triangle_start[g]:triangle_start[g + 1]],
+                                    h, nx, ny, nz)
+        if n + mine.shape[0] > out.shape[0]:
+            grown = np.empty(2 * (n + mine.shape[0]), dtype=np.int64)
+            grown[:n] = out[:n]
+            out = grown
+        out[n:n + mine.shape[0]] = mine
+        n += mine.shape[0]
+        start[g + 1] = n
+    return out[:n].copy(), start

@@ -29,7 +29,8 @@ import numpy as np
 
 from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, probe_stencils,
                                  solution_fluxes, spread_to_grid)
-from chemotaxis.occupancy import cells_inside_surface, nearest_points
+from chemotaxis.labels import relabel
+from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
 from chemotaxis.state_checks import all_finite, mechanics_ok, overlap_free
 from gels.checks import check_mechanics, mechanical_dt_limit
 from gels.errors import ParameterError, StabilityError, require_finite
@@ -146,23 +147,42 @@ class World:
 
     # -- occupancy and hand-over ----------------------------------------------------------
     def update_occupancy(self, handover=True):
+        """Occupancy of the grid from the current surfaces, with the hand-over of u.
+
+        The labels change only at the cells the gels covered or uncovered
+        (:func:`chemotaxis.labels.relabel`), and so does the grid's mask
+        (:meth:`SolutionGrid.mark_cells`); the first call sets the whole mask.
+        """
         grid = self.grid
         nx, ny, nz = grid.shape
-        u_flat = grid.u.reshape(-1)
-        new_sets = [cells_inside_surface(s.gel.node_positions, s.triangles, grid.h, nx, ny, nz)
-                    for s in self.slots]
-        # cells that were solution before this update and are now inside a gel
-        covered = [new[self.labels[new] == -1] for new in new_sets]
-        for s in self.slots:
-            self.labels[s.occupied] = -1
-        for gi, new in enumerate(new_sets):
-            self.labels[new] = gi
-        for gi, (s, new) in enumerate(zip(self.slots, new_sets)):
-            uncovered = s.occupied[self.labels[s.occupied] == -1]
-            if handover and (covered[gi].size or uncovered.size):
-                self._handover(gi, covered[gi], uncovered, u_flat)
-            s.occupied = new
-        grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
+        stacked = np.concatenate([g.node_positions for g in self.gels])
+        new_cells, new_start = cells_inside_surfaces(stacked, self._node_start,
+                                                     self._all_triangles, self._triangle_start,
+                                                     grid.h, nx, ny, nz)
+        old_cells = getattr(self, "_occupied_cells", None)
+        if old_cells is None:
+            old_cells = np.concatenate([s.occupied for s in self.slots])
+            old_start = np.concatenate(
+                [[0], np.cumsum([s.occupied.size for s in self.slots])]).astype(np.int64)
+        else:
+            old_start = self._occupied_start
+        covered = np.empty(new_cells.size, dtype=np.bool_)
+        uncovered = np.empty(old_cells.size, dtype=np.bool_)
+        n_covered, n_uncovered = relabel(self.labels, old_cells, old_start, new_cells,
+                                         new_start, covered, uncovered)
+        if handover:
+            u_flat = grid.u.reshape(-1)
+            for gi in np.flatnonzero(n_covered + n_uncovered):
+                a, b = new_start[gi], new_start[gi + 1]
+                c, d = old_start[gi], old_start[gi + 1]
+                self._handover(int(gi), new_cells[a:b][covered[a:b]],
+                               old_cells[c:d][uncovered[c:d]], u_flat)
+            grid.mark_cells(new_cells[covered], old_cells[uncovered])
+        else:
+            grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
+        self._occupied_cells, self._occupied_start = new_cells, new_start
+        for gi, s in enumerate(self.slots):
+            s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
 
     def _cell_centres(self, flat):
         ny, nz = self.grid.shape[1], self.grid.shape[2]

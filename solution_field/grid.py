@@ -176,6 +176,26 @@ class SolutionGrid:
         np.logical_not(arr, out=self._active.view(np.bool_))
         self._n_occupied = n_occ
 
+    def mark_cells(self, occupied: np.ndarray, freed: np.ndarray) -> None:
+        """Change the occupancy of a few cells: what :meth:`set_occupancy` does for the
+        whole mask, in time proportional to the cells given.
+
+        ``occupied`` and ``freed`` are int64 flat indices ``(i*ny + j)*nz + k`` of cells
+        that are now inside a gel and now solution (disjoint; repeats allowed).
+        """
+        occupied = np.ascontiguousarray(occupied, dtype=np.int64)
+        freed = np.ascontiguousarray(freed, dtype=np.int64)
+        n = self._active.size
+        for name, cells in (("occupied", occupied), ("freed", freed)):
+            if cells.size and (cells.min() < 0 or cells.max() >= n):
+                raise ParameterError(name, f"cell indices {cells.min()} to {cells.max()}",
+                                     f"flat indices 0 to {n - 1}")
+        if occupied.size and self.method == "spectral":
+            raise ParameterError("occupancy", f"{occupied.size} occupied cells",
+                                 "no occupied cells with method 'spectral' "
+                                 "(use method 'explicit' when gels are in the grid)")
+        self._n_occupied += int(kernels.mark_cells(self._active.reshape(-1), occupied, freed))
+
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """1-D coordinates ``(x, y, z)`` of the cell centres, ``(i + 1/2) h``."""
         return tuple((np.arange(n) + 0.5) * self.h for n in self.shape)

@@ -44,6 +44,24 @@ def test_occupancy_matches_winding_number_on_a_distorted_turned_gel():
     assert in_box > 1.2 * inside.size
 
 
+def test_occupancy_of_a_stack_of_six_surfaces_matches_winding_number():
+    # twelve crossings per column: more than the first crossing buffer holds (8)
+    mesh = box_mesh((4, 4, 2))
+    tri1 = surface_triangles(mesh)
+    parts, tris = [], []
+    for layer in range(6):
+        pos = distorted_positions(mesh, 0.1, seed=layer) * [1.3, 1.3, 0.6]
+        tris.append(tri1 + layer * mesh.n_nodes)
+        parts.append(pos + [2.0, 2.0, 0.2 + 1.3 * layer])
+    pos, tri = np.ascontiguousarray(np.concatenate(parts)), np.concatenate(tris)
+    h, shape = 0.25, (28, 28, 40)
+    inside = np.sort(cells_inside_surface(pos, tri, h, *shape))
+    grid = np.stack(np.meshgrid(*[(np.arange(n) + 0.5) * h for n in shape], indexing="ij"), -1)
+    winding = winding_number_reference(grid.reshape(-1, 3), pos, tri)
+    np.testing.assert_array_equal(inside, np.flatnonzero(winding > 0.5))
+    assert inside.size > 1000
+
+
 @pytest.mark.slow
 def test_total_u_is_conserved_over_ten_thousand_steps_while_gel_swells_shrinks_and_moves():
     world, gel, grid = _world(Walls.all_no_flux(), reaction=False, stretch=1.0,

@@ -89,6 +89,12 @@ def test_gels_started_in_contact_never_overlap_and_stay_in_the_box():
     gap = pos[1][:, 0].min() - pos[0][:, 0].max()
     assert gap > -0.5  # surfaces may interleave within the cutoff, never cross
     assert world.contact.last_gel_pairs >= 0
+    # the labels and the grid mask, updated cell by cell, agree with a fresh occupancy
+    labels = world.labels.copy()
+    np.testing.assert_array_equal(world.grid.active.reshape(-1) == 0, labels >= 0)
+    assert world.grid.n_occupied == int((labels >= 0).sum())
+    fresh = World(gels, SolutionGrid((24, 14, 9), 1.0), Contact(box=box), dt=0.02)
+    np.testing.assert_array_equal(fresh.labels, labels)
 
 
 def test_one_gel_world_builds_no_contact_search():
