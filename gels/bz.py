@@ -34,14 +34,14 @@ import numpy as np
 from scipy.optimize import brentq
 
 from gels.bz_params import BZParams
-from gels.bz_reaction import (amounts_state_ok, check_reaction_state, integrate_reaction, reaction_dt_limit,
-                              reaction_scheme)
+from gels.bz_reaction import (amounts_state_ok, check_reaction_state, integrate_reaction,
+                              reaction_dt_limit, reaction_on_amounts, scheme_id)
 from gels.chemistry import Chemistry
 from gels.errors import ParameterError, require_finite
 from gels.light import light_from_mapping
 from gels.surface import NoFluxSurface, surface_from_mapping
-from gels.transport import (solvent_concentration, transport_rate,
-                            transport_rate_bound)
+from gels.transport import (solvent_concentration, transport_rate_bound,
+                            transport_update)
 
 INTEGRATORS = ("explicit_euler", "rosenbrock")
 _EMPTY = np.zeros(0)
@@ -143,29 +143,24 @@ class BZChemistry(Chemistry):
         v = v0 * (1.0 + self.noise * deviates[1])
         self.U = np.ascontiguousarray(u * gel.element_volume)
         self.W = np.ascontiguousarray(v * gel.element_volume)
-        self._u = np.zeros(ne)
-        self._v = np.zeros(ne)
         self._ut = np.zeros(ne)
         self._rate = np.zeros(ne)
         self._surface_flux = np.zeros(gel.mesh.surface_faces.shape[0])
         self._light = np.zeros(ne) if self.light is not None else _EMPTY
         self._pi_coeff = np.zeros(ne)
         self.source_rate = None
-        # the prange twin: the stepper or world decides the thread count (gels.threads)
-        self._kernel = reaction_scheme(self.integrator, parallel=True)
+        # one prange kernel for the reaction on the amounts (reaction_on_amounts); the
+        # stepper or world decides the thread count (gels.threads)
+        self._scheme_id = scheme_id(self.integrator)
         self.last_surface_inflow = 0.0
         self.last_reaction_change = 0.0
 
     # -- pickling (checkpoints) ------------------------------------------------
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state.pop("_kernel", None)  # a compiled dispatcher: looked up again on load
-        return state
-
     def __setstate__(self, state):
+        state.pop("_kernel", None)  # older checkpoints held the dispatcher of the reaction
         self.__dict__.update(state)
         if self.U is not None:
-            self._kernel = reaction_scheme(self.integrator, parallel=True)
+            self._scheme_id = scheme_id(self.integrator)
 
     # -- what the mechanics needs ---------------------------------------------
     def interaction(self, gel):
@@ -193,24 +188,18 @@ class BZChemistry(Chemistry):
         if self.transport:
             solvent_concentration(self.U, vol, phi, self._ut)
             self.surface.fill(gel, self._ut, self._surface_flux, self.advection)
-            transport_rate(self._ut, phi, gel.element_centroid,
-                           gel.face_area_vectors, mesh.face_neighbor, mesh.surface_index,
-                           mesh.element_nodes, gel.node_velocity, self._surface_flux,
-                           self.advection, self._rate)
-            if self.source_rate is not None:
-                self._rate += self.source_rate
-            self.U += dt * self._rate
+            transport_update(self._ut, phi, gel.element_centroid, gel.face_area_vectors,
+                             mesh.face_neighbor, mesh.surface_index, mesh.element_nodes,
+                             gel.node_velocity, self._surface_flux, self.advection,
+                             _EMPTY if self.source_rate is None else self.source_rate,
+                             dt, self._rate, self.U)
             self.last_surface_inflow = dt * float(self._surface_flux.sum())
         if self.reaction:
             before = float(self.U.sum())
-            np.divide(self.U, vol, out=self._u)
-            np.divide(self.W, vol, out=self._v)
             p = self.params
-            self.fallback_elements += int(self._kernel(self._u, self._v, phi,
-                                                       self.light_values(gel, time), dt,
-                                                       p.eps, p.q, p.f))
-            np.multiply(self._u, vol, out=self.U)
-            np.multiply(self._v, vol, out=self.W)
+            self.fallback_elements += int(reaction_on_amounts(
+                self.U, self.W, vol, phi, self.light_values(gel, time), dt, p.eps, p.q, p.f,
+                self._scheme_id))
             self.last_reaction_change = float(self.U.sum()) - before
 
     def check(self, gel, *, step=None, time=None, label="gel 0"):

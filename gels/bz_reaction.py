@@ -456,6 +456,40 @@ def rosenbrock_reaction_parallel(u, v, phi, light, dt, eps, q, f):
     return n_fallback
 
 
+@njit(cache=True, parallel=True, error_model="numpy")
+def reaction_on_amounts(amount_u, amount_v, element_volume, phi, light, dt, eps, q, f,
+                        scheme_id):
+    """One reaction step on the amounts ``U = u V``, ``W = v V`` at fixed volume, in place.
+
+    Per element: ``u = U / V``, ``v = W / V``, the step of the scheme
+    (``scheme_id`` 0 explicit Euler, 1 ROS2 with the positivity fallback, as in
+    :func:`explicit_euler_reaction` and :func:`rosenbrock_reaction`), then
+    ``U = u V``, ``W = v V``: the operations of the separate divisions, kernel and
+    products, fused, so the result is the same to the last bit (tested).  ``light`` as
+    for the other kernels.  Returns the number of elements that needed fallback sub-steps.
+    """
+    n = amount_u.shape[0]
+    _check_light(n, light)
+    dark = light.shape[0] == 0
+    n_fallback = 0
+    for i in prange(n):
+        vol = element_volume[i]
+        u = amount_u[i] / vol
+        v = amount_v[i] / vol
+        li = 0.0 if dark else light[i]
+        if scheme_id == 0:
+            ru, rv = _rates1(u, v, 1.0 - phi[i], li, eps, q, f)
+            u += dt * ru
+            v += dt * rv
+        else:
+            u, v, ns = _ros2_safe_1(u, v, 1.0 - phi[i], li, dt, eps, q, f)
+            if ns > 1:
+                n_fallback += 1
+        amount_u[i] = u * vol
+        amount_v[i] = v * vol
+    return n_fallback
+
+
 @njit(cache=True, error_model="numpy")
 def bz_rates_kernel(u, v, phi, light, eps, q, f, rate_u, rate_v):
     """Numba twin of :func:`bz_rates`: fills rate_u, rate_v (float64 (n,))."""
@@ -480,6 +514,13 @@ REACTION_SCHEMES_PARALLEL = {
     "rosenbrock": rosenbrock_reaction_parallel,
 }
 _SCHEME_IDS = {"explicit_euler": 0, "rosenbrock": 1}
+
+
+def scheme_id(name: str) -> int:
+    """The ``scheme_id`` of :func:`reaction_on_amounts` for a scheme name."""
+    if name not in _SCHEME_IDS:
+        raise ParameterError("reaction_scheme", name, "one of " + ", ".join(_SCHEME_IDS))
+    return _SCHEME_IDS[name]
 
 
 def reaction_scheme(name: str, parallel: bool = False):

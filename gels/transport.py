@@ -63,6 +63,34 @@ def interior_conductance(element_phi, element_centroid, face_area_vectors, m, f,
          + face_area_vectors[m, f, 2] * dz) / (dx * dx + dy * dy + dz * dz))
 
 
+@njit(cache=True, inline="always")
+def _transport_one(ut, element_phi, element_centroid, face_area_vectors, face_neighbor,
+                   surface_index, element_nodes, node_velocity, surface_flux, advect, m):
+    """dU/dt from transport of element m (diffusion, upwind advection, surface flux)."""
+    fn = _FACE_NODES
+    acc = 0.0
+    for f in range(6):
+        nb = face_neighbor[m, f]
+        ax = face_area_vectors[m, f, 0]
+        ay = face_area_vectors[m, f, 1]
+        az = face_area_vectors[m, f, 2]
+        if nb >= 0:
+            g = interior_conductance(element_phi, element_centroid, face_area_vectors,
+                                     m, f, nb)
+            acc += g * (ut[nb] - ut[m])
+            if advect:
+                w = 0.0
+                for j in range(4):
+                    n = element_nodes[m, fn[f, j]]
+                    w += (node_velocity[n, 0] * ax + node_velocity[n, 1] * ay
+                          + node_velocity[n, 2] * az)
+                w *= 0.25
+                acc += w * (ut[nb] if w > 0.0 else ut[m])
+        else:
+            acc += surface_flux[surface_index[m, f]]
+    return acc
+
+
 @njit(cache=True, parallel=True)
 def transport_rate(ut, element_phi, element_centroid, face_area_vectors,
                    face_neighbor, surface_index, element_nodes, node_velocity, surface_flux,
@@ -72,29 +100,33 @@ def transport_rate(ut, element_phi, element_centroid, face_area_vectors,
     ``surface_index (ne, 6)`` maps a surface face to its row in ``surface_flux``
     (-1 for interior faces).  ``advect`` switches the solvent advection on.
     """
-    fn = _FACE_NODES
     for m in prange(ut.shape[0]):
-        acc = 0.0
-        for f in range(6):
-            nb = face_neighbor[m, f]
-            ax = face_area_vectors[m, f, 0]
-            ay = face_area_vectors[m, f, 1]
-            az = face_area_vectors[m, f, 2]
-            if nb >= 0:
-                g = interior_conductance(element_phi, element_centroid, face_area_vectors,
-                                         m, f, nb)
-                acc += g * (ut[nb] - ut[m])
-                if advect:
-                    w = 0.0
-                    for j in range(4):
-                        n = element_nodes[m, fn[f, j]]
-                        w += (node_velocity[n, 0] * ax + node_velocity[n, 1] * ay
-                              + node_velocity[n, 2] * az)
-                    w *= 0.25
-                    acc += w * (ut[nb] if w > 0.0 else ut[m])
-            else:
-                acc += surface_flux[surface_index[m, f]]
-        out[m] = acc
+        out[m] = _transport_one(ut, element_phi, element_centroid, face_area_vectors,
+                                face_neighbor, surface_index, element_nodes, node_velocity,
+                                surface_flux, advect, m)
+
+
+@njit(cache=True, parallel=True)
+def transport_update(ut, element_phi, element_centroid, face_area_vectors, face_neighbor,
+                     surface_index, element_nodes, node_velocity, surface_flux, advect,
+                     source_rate, dt, rate, amount):
+    """:func:`transport_rate` plus an extra source, then the explicit update, in one pass.
+
+    ``rate[m] = transport + source_rate[m]`` (``source_rate`` of length 0: none) and
+    ``amount[m] += dt * rate[m]``: the same operations, in the same order, as
+    ``transport_rate``, ``rate += source_rate``, ``amount += dt * rate``, so the result is
+    the same to the last bit (tested).  ``ut`` is read, never ``amount``, so updating
+    ``amount`` in the same loop is safe.
+    """
+    has_source = source_rate.shape[0] > 0
+    for m in prange(ut.shape[0]):
+        acc = _transport_one(ut, element_phi, element_centroid, face_area_vectors,
+                             face_neighbor, surface_index, element_nodes, node_velocity,
+                             surface_flux, advect, m)
+        if has_source:
+            acc += source_rate[m]
+        rate[m] = acc
+        amount[m] += dt * acc
 
 
 @njit(cache=True)
