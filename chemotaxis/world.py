@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, probe_stencils,
-                                 solution_fluxes, spread_to_grid)
+from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, gel_exchange,
+                                 spread_to_grid)
 from chemotaxis.labels import relabel
 from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
 from chemotaxis.state_checks import all_finite, mechanics_ok, overlap_free
@@ -37,7 +37,6 @@ from gels.errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.surface import PrescribedSurface
 from gels.threads import PARALLEL_MIN_CELLS, threads_for
-from gels.transport import solvent_concentration
 
 
 class _GelSlot:
@@ -213,18 +212,17 @@ class World:
         grid = self.grid
         nx, ny, nz = grid.shape
         u_flat = grid.u.reshape(-1)
-        for s in self.slots:
+        n_direct = 0
+        for gi, s in enumerate(self.slots):
             g = s.gel
-            solvent_concentration(g.chemistry.U, g.element_volume, g.element_phi, s.ut)
-            probe_stencils(g.node_positions, g.mesh.element_nodes, g.element_centroid,
-                           g.element_phi, g.face_area_vectors, g.node_velocity,
-                           g.mesh.surface_faces, self.labels, grid.h, nx, ny, nz, s.cells,
-                           s.weights, s.conductance, s.solvent_rate, s.probe_cell, s.status)
-            solution_fluxes(u_flat, s.cells, s.weights, s.status, s.conductance, s.solvent_rate,
-                            s.ut, g.mesh.surface_faces, g.chemistry.advection,
-                            g.chemistry.surface.flux)
-            s.direct[:] = 0.0
-        if len(self.slots) > 1:
+            n_direct += gel_exchange(g.chemistry.U, g.element_volume, g.node_positions,
+                                     g.mesh.element_nodes, g.element_centroid, g.element_phi,
+                                     g.face_area_vectors, g.node_velocity, g.mesh.surface_faces,
+                                     self.labels, gi, grid.h, nx, ny, nz, u_flat,
+                                     g.chemistry.advection, s.ut, s.cells, s.weights,
+                                     s.conductance, s.solvent_rate, s.probe_cell, s.status,
+                                     g.chemistry.surface.flux, s.direct)
+        if n_direct:
             self._direct_exchange()
         for s in self.slots:
             spread_to_grid(s.cells, s.weights, s.status, s.gel.chemistry.surface.flux, self.dt,

@@ -142,3 +142,52 @@ def test_nearest_element_kernel_matches_a_kd_tree():
     rng = np.random.default_rng(4)
     centres, points = rng.uniform(0, 10, (300, 3)), rng.uniform(0, 10, (50, 3))
     np.testing.assert_array_equal(nearest_points(centres, points), cKDTree(centres).query(points)[1])
+
+
+def test_gel_exchange_equals_the_separate_kernels_and_counts_faces_into_other_gels():
+    from chemotaxis.contact import Contact
+    from chemotaxis.exchange import STATUS_BLOCKED, gel_exchange, probe_stencils, solution_fluxes
+    from gels.transport import solvent_concentration
+    box = (24.0, 14.0, 9.0)
+    gels_ = []
+    for x in (9.3, 14.7):  # two 4^3-element gels 0.34 apart: faces see the other gel
+        gel = Gel(box_mesh((5, 5, 5)), GelParams(), BZChemistry(seed=int(x)), stretch=STRETCH)
+        pos = gel.node_positions
+        centre = 0.5 * (pos.min(axis=0) + pos.max(axis=0))
+        gel.node_positions = np.ascontiguousarray(pos - [centre[0] - x, centre[1] - 7.0, 0.0])
+        gel.update_geometry()
+        gels_.append(gel)
+    world = World(gels_, SolutionGrid((24, 14, 9), 1.0), Contact(box=box), dt=0.02)
+    for _ in range(20):
+        world.step()
+    grid = world.grid
+    u_flat = grid.u.reshape(-1)
+    n_into_other = 0
+    for gi, s in enumerate(world.slots):
+        g = s.gel
+        ns = g.mesh.surface_faces.shape[0]
+        ref = dict(ut=np.empty(g.mesh.n_elements), cells=np.empty((ns, 8), np.int64),
+                   weights=np.empty((ns, 8)), conductance=np.empty(ns), rate=np.empty(ns),
+                   probe=np.empty(ns, np.int64), status=np.empty(ns, np.int64), flux=np.empty(ns))
+        got = {k: np.full_like(v, 7) for k, v in ref.items()}
+        direct = np.ones(g.mesh.n_elements)
+        solvent_concentration(g.chemistry.U, g.element_volume, g.element_phi, ref["ut"])
+        probe_stencils(g.node_positions, g.mesh.element_nodes, g.element_centroid, g.element_phi,
+                       g.face_area_vectors, g.node_velocity, g.mesh.surface_faces, world.labels,
+                       grid.h, *grid.shape, ref["cells"], ref["weights"], ref["conductance"],
+                       ref["rate"], ref["probe"], ref["status"])
+        solution_fluxes(u_flat, ref["cells"], ref["weights"], ref["status"], ref["conductance"],
+                        ref["rate"], ref["ut"], g.mesh.surface_faces, True, ref["flux"])
+        n = gel_exchange(g.chemistry.U, g.element_volume, g.node_positions, g.mesh.element_nodes,
+                         g.element_centroid, g.element_phi, g.face_area_vectors, g.node_velocity,
+                         g.mesh.surface_faces, world.labels, gi, grid.h, *grid.shape, u_flat,
+                         True, got["ut"], got["cells"], got["weights"], got["conductance"],
+                         got["rate"], got["probe"], got["status"], got["flux"], direct)
+        for key in ref:
+            np.testing.assert_array_equal(got[key], ref[key], err_msg=key)
+        assert not direct.any()
+        blocked = (ref["status"] == STATUS_BLOCKED) & (ref["probe"] >= 0)
+        owners = world.labels[ref["probe"][blocked]]
+        assert n == int(((owners >= 0) & (owners != gi)).sum())
+        n_into_other += n
+    assert n_into_other > 0  # the gels are close enough for direct exchange
