@@ -560,6 +560,7 @@ class Contact:
         self.last_gel_pairs = 0
         self.last_wall_contacts = 0
         self.last_energy = 0.0
+        self.last_close_work = 0  # surface nodes + triangles of the gel pairs searched in detail
 
     # -- stability ---------------------------------------------------------
     @property
@@ -602,7 +603,7 @@ class Contact:
         k = self.stiffness
         use_walls = self.walls or self.ceiling
         if n_gels < 2 and not use_walls:
-            self.last_gel_pairs = self.last_wall_contacts = 0
+            self.last_gel_pairs = self.last_wall_contacts = self.last_close_work = 0
             self.last_energy = 0.0
             return 0
         boxes = np.empty((n_gels, 6))
@@ -618,6 +619,7 @@ class Contact:
                 tri_boxes[g] = tb
             return tri_boxes[g]
 
+        close_work = 0
         for a in range(n_gels):
             ba = bl[a]
             for b in range(a + 1, n_gels):
@@ -625,6 +627,8 @@ class Contact:
                 if (ba[0] > bb[3] + rc or ba[1] > bb[4] + rc or ba[2] > bb[5] + rc
                         or bb[0] > ba[3] + rc or bb[1] > ba[4] + rc or bb[2] > ba[5] + rc):
                     continue
+                close_work += (gel_surface_nodes[a].size + gel_triangles[b].shape[0]
+                               + gel_surface_nodes[b].size + gel_triangles[a].shape[0])
                 pa, pb = gel_positions[a], gel_positions[b]
                 _points_against_surface(pa, gel_surface_nodes[a], pb, gel_triangles[b],
                                         boxes[b], tri_box(b), rc, k, out[a], out[b], stats)
@@ -642,6 +646,7 @@ class Contact:
                     _wall_forces(gel_positions[g], gel_surface_nodes[g], self._lo, self._hi,
                                  np.array(near), rc, k, out[g], stats)
         self.last_gel_pairs = n_gel
+        self.last_close_work = close_work
         self.last_wall_contacts = int(stats[0]) - n_gel
         self.last_energy = float(stats[1])
         return int(stats[0])

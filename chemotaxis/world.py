@@ -102,6 +102,10 @@ class World:
         self._triangle_start = np.concatenate(
             [[0], np.cumsum([s.triangles.shape[0] for s in self.slots])]).astype(np.int64)
         self._state_current = False  # velocities and contact forces of the current nodes
+        #: items the last step visited, by part (the scaling test checks they grow linearly
+        #: with elements plus cells): labelled cells old and new, stencil cells of the
+        #: exchange, surface nodes and triangles of the gel pairs the contact searched
+        self.work = {"occupancy_cells": 0, "exchange_cells": 0, "contact_items": 0}
         for g in self.gels:
             g.fix_floor = True
         if grid is not None:
@@ -180,6 +184,7 @@ class World:
         else:
             grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
         self._occupied_cells, self._occupied_start = new_cells, new_start
+        self.work["occupancy_cells"] = new_cells.size + old_cells.size
         for gi, s in enumerate(self.slots):
             s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
 
@@ -224,6 +229,7 @@ class World:
                                      g.chemistry.surface.flux, s.direct)
         if n_direct:
             self._direct_exchange()
+        self.work["exchange_cells"] = sum(s.cells.size for s in self.slots)
         for s in self.slots:
             spread_to_grid(s.cells, s.weights, s.status, s.gel.chemistry.surface.flux, self.dt,
                            1.0 / self._cell_volume, u_flat)
@@ -317,6 +323,7 @@ class World:
                                 [s.triangles for s in self.slots],
                                 [s.surface_nodes for s in self.slots],
                                 [s.extra_force for s in self.slots])
+            self.work["contact_items"] = self.contact.last_close_work
         t1 = _t.perf_counter()
         for s in self.slots:
             s.gel.compute_velocity(s.extra_force if self.contact is not None else None)
