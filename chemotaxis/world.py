@@ -19,6 +19,14 @@ light, owns the clock and advances everything together.  One step of length dt
 6. occupancy of the grid from the new surfaces, with the hand-over of u from
    covered cells to gels and from gels to uncovered cells;
 7. the activator budget of the step.
+
+Step 1 of the next step is computed at the end of this one, right after the move
+(positions and the catalyst are final then, so it is the same state), and serves the
+hand-over of step 6 too: the gels are measured once per step.  Code that changes
+what the mechanics reads between steps (node positions, W, gel parameters such as a
+temperature) must call :meth:`World.invalidate_state` before the next step.
+The checks of step 2 are compiled yes/no passes (:mod:`chemotaxis.state_checks`);
+only a failing state runs the Python checks that build the error.
 """
 
 from __future__ import annotations
@@ -330,6 +338,10 @@ class World:
         t2 = _t.perf_counter()
         self.timers["contact"] += t1 - t0
         self.timers["gels"] += t2 - t1
+
+    def invalidate_state(self):
+        """Recompute the mechanics state at the next step (after an outside change)."""
+        self._state_current = False
 
     def check(self):
         """The stop checks on the current state; one compiled pass each when it passes.

@@ -5,9 +5,10 @@
 * the solution step: cell-steps per second, numba and numpy, and a plain array copy
   of the same size as the memory-bandwidth bound (:mod:`experiments.bench_solution`);
 * whole scenes: wall time per simulated T0 split into gels, solution, exchange and
-  contact, and the exchange cost per surface face (:mod:`experiments.bench_world`);
+  contact and recording, and the exchange cost per surface face
+  (:mod:`experiments.bench_world`, median of 3 runs per scene);
 * start-up: import plus the first step of the default scene in a fresh process, on a
-  cold numba cache (an empty cache folder) and on a warm one;
+  cold numba cache (an empty cache folder) and on a warm one (median of 3 each);
 * peak memory (max RSS) of this process.
 
 Figures are medians of several runs after a warm-up; the thread count, the load
@@ -46,6 +47,11 @@ def startup_time(cache_dir):
     return {"wall_s": time.perf_counter() - start, "in_process_s": float(out.stdout.strip())}
 
 
+def _median_run(runs):
+    runs = sorted(runs, key=lambda r: r["wall_s"])
+    return dict(runs[len(runs) // 2], runs_wall_s=[r["wall_s"] for r in runs])
+
+
 def main(argv=None):
     from experiments import bench_gel, bench_solution, bench_world
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -60,9 +66,13 @@ def main(argv=None):
                                                   else ((100, 100, 30), (200, 200, 40)))
     scenes = ["gel-in-solution", "four-square"] if args.quick else list(bench_world.DEFAULT_SCENES)
     report["scenes"] = bench_world.main(["--scenes", *scenes, "--span", "5" if args.quick else "20"])
-    with tempfile.TemporaryDirectory() as cold:
-        report["startup_cold_cache"] = startup_time(cold)
-        report["startup_warm_cache"] = startup_time(cold)
+    cold_runs, warm_runs = [], []
+    for _ in range(1 if args.quick else 3):
+        with tempfile.TemporaryDirectory() as cache:
+            cold_runs.append(startup_time(cache))
+            warm_runs.append(startup_time(cache))
+    report["startup_cold_cache"] = _median_run(cold_runs)
+    report["startup_warm_cache"] = _median_run(warm_runs)
     print(f"start-up (import + first step): cold cache {report['startup_cold_cache']['wall_s']:.1f} s,"
           f" warm cache {report['startup_warm_cache']['wall_s']:.1f} s")
     report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

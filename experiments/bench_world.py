@@ -1,9 +1,11 @@
 """Benchmark of whole scenes: wall time per simulated T0, split by part.
 
-For each scene: build it (seed 0), run ``warmup`` T0 (compilation and first
-limits excluded), then ``span`` T0 timed; print wall seconds per T0, simulated T0
-per wall-clock minute, and the split into gels (mechanics + chemistry),
-solution, exchange (probes, fluxes, occupancy and hand-over) and contact.
+For each scene: build it (seed 0) with the recorder of a real run (the scene's
+``record_every`` and ``snapshot_every``), run ``warmup`` T0 (compilation and first
+limits excluded), then ``span`` T0 timed, ``repeats`` times; print the median wall
+seconds per T0, simulated T0 per wall-clock minute, and the split into gels
+(mechanics + chemistry), solution, exchange (probes, fluxes, occupancy and
+hand-over), contact and recording; the rest is checks, limits and the budget.
 Threads: numba's default (all cores) unless ``--threads`` is given.
 
     python -m experiments.bench_world [--scenes four-square two-gels] [--span 20]
@@ -22,17 +24,38 @@ from experiments.world_scene import build_world, is_world_scene
 DEFAULT_SCENES = ("gel-in-solution", "two-gels", "four-square", "eight-row", "sixteen-colony")
 
 
-def bench_scene(name, span=20.0, warmup=2.0):
+def bench_scene(name, span=20.0, warmup=2.0, repeats=3):
+    """Median over ``repeats`` runs of ``span`` T0, each on a freshly built world."""
+    runs = [_one_run(name, span, warmup) for _ in range(repeats)]
+    runs.sort(key=lambda r: r["wall_per_T0"])
+    best = dict(runs[len(runs) // 2])
+    best["T0_per_min_runs"] = [r["T0_per_min"] for r in runs]
+    return best
+
+
+def _one_run(name, span, warmup):
+    from chemotaxis.recording import WorldRecorder
     _, scene, _ = load_scene(name)
     if not is_world_scene(scene):
         raise SystemExit(f"{name} is not a world scene")
     world, run = build_world(scene, 0)
-    world.run(warmup)
+    recorder = WorldRecorder(world, snapshot_every=run.get("snapshot_every"))
+    spent = [0.0]
+
+    def record(w):
+        t = time.perf_counter()
+        recorder(w)
+        spent[0] += time.perf_counter() - t
+
+    every = run.get("record_every", 1.0)
+    world.run(warmup, every, record)
     for key in world.timers:
         world.timers[key] = 0.0
+    spent[0] = 0.0
     start = time.perf_counter()
-    world.run(warmup + span)
+    world.run(warmup + span, every, record)
     wall = time.perf_counter() - start
+    world.timers["recording"] = spent[0]
     cells = 1
     for n in world.grid.shape:
         cells *= n
@@ -51,20 +74,23 @@ def main(argv=None):
     ap.add_argument("--scenes", nargs="*", default=list(DEFAULT_SCENES))
     ap.add_argument("--span", type=float, default=20.0)
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
     if args.threads:
         numba.set_num_threads(args.threads)
     print(f"scene benchmark, {numba.get_num_threads()} numba threads")
     print(f"{'scene':>16} {'gels':>4} {'elements':>8} {'cells':>7} {'dt':>5} {'sub':>3} "
-          f"{'s/T0':>8} {'T0/min':>8} {'gels%':>6} {'sol%':>5} {'exch%':>6} {'cont%':>6}")
+          f"{'s/T0':>8} {'T0/min':>8} {'gels%':>6} {'sol%':>5} {'exch%':>6} {'cont%':>6} "
+          f"{'rec%':>5}   (median of {args.repeats})")
     rows = []
     for name in args.scenes:
-        r = bench_scene(name, args.span)
+        r = bench_scene(name, args.span, repeats=args.repeats)
         rows.append(r)
         print(f"{r['scene']:>16} {r['gels']:>4} {r['elements']:>8} {r['cells']:>7} {r['dt']:>5} "
               f"{r['substeps']:>3} {r['wall_per_T0']:8.4f} {r['T0_per_min']:8.0f} "
               f"{100 * r['frac_gels']:6.1f} {100 * r['frac_solution']:5.1f} "
-              f"{100 * r['frac_exchange']:6.1f} {100 * r['frac_contact']:6.1f}")
+              f"{100 * r['frac_exchange']:6.1f} {100 * r['frac_contact']:6.1f} "
+              f"{100 * r['frac_recording']:5.1f}")
     return rows
 
 

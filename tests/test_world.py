@@ -101,3 +101,20 @@ def test_one_gel_world_builds_no_contact_search():
     world = World([_gel_at(8, 8)], SolutionGrid((16, 16, 8), 1.0),
                   Contact(box=(16.0, 16.0, 8.0)), dt=0.02)
     assert world.contact is None
+
+
+def test_a_world_stepped_after_invalidate_state_matches_one_that_never_kept_it():
+    box = (20.0, 14.0, 9.0)
+    worlds = []
+    for keep in (True, False):
+        gels = [_gel_at(7.0, 7.0), _gel_at(13.0, 7.0)]
+        world = World(gels, SolutionGrid((20, 14, 9), 1.0), Contact(box=box), dt=0.02)
+        for _ in range(30):
+            if not keep:
+                world.invalidate_state()  # recompute the state at every step
+            world.step()
+        worlds.append(world)
+    for a, b in zip(worlds[0].gels, worlds[1].gels):
+        np.testing.assert_array_equal(a.node_positions, b.node_positions)
+        np.testing.assert_array_equal(a.chemistry.U, b.chemistry.U)
+    np.testing.assert_array_equal(worlds[0].grid.u, worlds[1].grid.u)
