@@ -107,7 +107,8 @@ def test_a_world_stepped_after_invalidate_state_matches_one_that_never_kept_it()
     box = (20.0, 14.0, 9.0)
     worlds = []
     for keep in (True, False):
-        gels = [_gel_at(7.0, 7.0), _gel_at(13.0, 7.0)]
+        rng = np.random.default_rng(4)  # the same seeded noise in both worlds
+        gels = [_gel_at(x, 7.0, rng.uniform(-1, 1, (2, 64))) for x in (7.0, 13.0)]
         world = World(gels, SolutionGrid((20, 14, 9), 1.0), Contact(box=box), dt=0.02)
         for _ in range(30):
             if not keep:
