@@ -19,6 +19,14 @@ light, owns the clock and advances everything together.  One step of length dt
 6. occupancy of the grid from the new surfaces, with the hand-over of u from
    covered cells to gels and from gels to uncovered cells;
 7. the activator budget of the step.
+
+Step 1 of the next step is computed at the end of this one, right after the move
+(positions and the catalyst are final then, so it is the same state), and serves the
+hand-over of step 6 too: the gels are measured once per step.  Code that changes
+what the mechanics reads between steps (node positions, W, gel parameters such as a
+temperature) must call :meth:`World.invalidate_state` before the next step.
+The checks of step 2 are compiled yes/no passes (:mod:`chemotaxis.state_checks`);
+only a failing state runs the Python checks that build the error.
 """
 
 from __future__ import annotations
@@ -27,15 +35,16 @@ import math
 
 import numpy as np
 
-from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, probe_stencils,
-                                 solution_fluxes, spread_to_grid)
-from chemotaxis.occupancy import cells_inside_surface, nearest_points
+from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, gel_exchange,
+                                 spread_to_grid)
+from chemotaxis.labels import relabel
+from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
+from chemotaxis.state_checks import all_finite, mechanics_ok, overlap_free
 from gels.checks import check_mechanics, mechanical_dt_limit
 from gels.errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.surface import PrescribedSurface
 from gels.threads import PARALLEL_MIN_CELLS, threads_for
-from gels.transport import solvent_concentration
 
 
 class _GelSlot:
@@ -94,6 +103,17 @@ class World:
         self.check_every = int(check_every)
         self.limit_every = int(limit_every)
         self.slots = [_GelSlot(g) for g in self.gels]
+        counts = [g.mesh.n_nodes for g in self.gels]
+        self._node_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        self._all_triangles = np.ascontiguousarray(
+            np.concatenate([s.triangles for s in self.slots]), dtype=np.int64)
+        self._triangle_start = np.concatenate(
+            [[0], np.cumsum([s.triangles.shape[0] for s in self.slots])]).astype(np.int64)
+        self._state_current = False  # velocities and contact forces of the current nodes
+        #: items the last step visited, by part (the scaling test checks they grow linearly
+        #: with elements plus cells): labelled cells old and new, stencil cells of the
+        #: exchange, surface nodes and triangles of the gel pairs the contact searched
+        self.work = {"occupancy_cells": 0, "exchange_cells": 0, "contact_items": 0}
         for g in self.gels:
             g.fix_floor = True
         if grid is not None:
@@ -138,23 +158,43 @@ class World:
 
     # -- occupancy and hand-over ----------------------------------------------------------
     def update_occupancy(self, handover=True):
+        """Occupancy of the grid from the current surfaces, with the hand-over of u.
+
+        The labels change only at the cells the gels covered or uncovered
+        (:func:`chemotaxis.labels.relabel`), and so does the grid's mask
+        (:meth:`SolutionGrid.mark_cells`); the first call sets the whole mask.
+        """
         grid = self.grid
         nx, ny, nz = grid.shape
-        u_flat = grid.u.reshape(-1)
-        new_sets = [cells_inside_surface(s.gel.node_positions, s.triangles, grid.h, nx, ny, nz)
-                    for s in self.slots]
-        # cells that were solution before this update and are now inside a gel
-        covered = [new[self.labels[new] == -1] for new in new_sets]
-        for s in self.slots:
-            self.labels[s.occupied] = -1
-        for gi, new in enumerate(new_sets):
-            self.labels[new] = gi
-        for gi, (s, new) in enumerate(zip(self.slots, new_sets)):
-            uncovered = s.occupied[self.labels[s.occupied] == -1]
-            if handover and (covered[gi].size or uncovered.size):
-                self._handover(gi, covered[gi], uncovered, u_flat)
-            s.occupied = new
-        grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
+        stacked = np.concatenate([g.node_positions for g in self.gels])
+        new_cells, new_start = cells_inside_surfaces(stacked, self._node_start,
+                                                     self._all_triangles, self._triangle_start,
+                                                     grid.h, nx, ny, nz)
+        old_cells = getattr(self, "_occupied_cells", None)
+        if old_cells is None:
+            old_cells = np.concatenate([s.occupied for s in self.slots])
+            old_start = np.concatenate(
+                [[0], np.cumsum([s.occupied.size for s in self.slots])]).astype(np.int64)
+        else:
+            old_start = self._occupied_start
+        covered = np.empty(new_cells.size, dtype=np.bool_)
+        uncovered = np.empty(old_cells.size, dtype=np.bool_)
+        n_covered, n_uncovered = relabel(self.labels, old_cells, old_start, new_cells,
+                                         new_start, covered, uncovered)
+        if handover:
+            u_flat = grid.u.reshape(-1)
+            for gi in np.flatnonzero(n_covered + n_uncovered):
+                a, b = new_start[gi], new_start[gi + 1]
+                c, d = old_start[gi], old_start[gi + 1]
+                self._handover(int(gi), new_cells[a:b][covered[a:b]],
+                               old_cells[c:d][uncovered[c:d]], u_flat)
+            grid.mark_cells(new_cells[covered], old_cells[uncovered])
+        else:
+            grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
+        self._occupied_cells, self._occupied_start = new_cells, new_start
+        self.work["occupancy_cells"] = new_cells.size + old_cells.size
+        for gi, s in enumerate(self.slots):
+            s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
 
     def _cell_centres(self, flat):
         ny, nz = self.grid.shape[1], self.grid.shape[2]
@@ -185,19 +225,19 @@ class World:
         grid = self.grid
         nx, ny, nz = grid.shape
         u_flat = grid.u.reshape(-1)
-        for s in self.slots:
+        n_direct = 0
+        for gi, s in enumerate(self.slots):
             g = s.gel
-            solvent_concentration(g.chemistry.U, g.element_volume, g.element_phi, s.ut)
-            probe_stencils(g.node_positions, g.mesh.element_nodes, g.element_centroid,
-                           g.element_phi, g.face_area_vectors, g.node_velocity,
-                           g.mesh.surface_faces, self.labels, grid.h, nx, ny, nz, s.cells,
-                           s.weights, s.conductance, s.solvent_rate, s.probe_cell, s.status)
-            solution_fluxes(u_flat, s.cells, s.weights, s.status, s.conductance, s.solvent_rate,
-                            s.ut, g.mesh.surface_faces, g.chemistry.advection,
-                            g.chemistry.surface.flux)
-            s.direct[:] = 0.0
-        if len(self.slots) > 1:
+            n_direct += gel_exchange(g.chemistry.U, g.element_volume, g.node_positions,
+                                     g.mesh.element_nodes, g.element_centroid, g.element_phi,
+                                     g.face_area_vectors, g.node_velocity, g.mesh.surface_faces,
+                                     self.labels, gi, grid.h, nx, ny, nz, u_flat,
+                                     g.chemistry.advection, s.ut, s.cells, s.weights,
+                                     s.conductance, s.solvent_rate, s.probe_cell, s.status,
+                                     g.chemistry.surface.flux, s.direct)
+        if n_direct:
             self._direct_exchange()
+        self.work["exchange_cells"] = sum(s.cells.size for s in self.slots)
         for s in self.slots:
             spread_to_grid(s.cells, s.weights, s.status, s.gel.chemistry.surface.flux, self.dt,
                            1.0 / self._cell_volume, u_flat)
@@ -291,6 +331,7 @@ class World:
                                 [s.triangles for s in self.slots],
                                 [s.surface_nodes for s in self.slots],
                                 [s.extra_force for s in self.slots])
+            self.work["contact_items"] = self.contact.last_close_work
         t1 = _t.perf_counter()
         for s in self.slots:
             s.gel.compute_velocity(s.extra_force if self.contact is not None else None)
@@ -298,7 +339,37 @@ class World:
         self.timers["contact"] += t1 - t0
         self.timers["gels"] += t2 - t1
 
+    def invalidate_state(self):
+        """Recompute the mechanics state at the next step (after an outside change)."""
+        self._state_current = False
+
     def check(self):
+        """The stop checks on the current state; one compiled pass each when it passes.
+
+        :mod:`chemotaxis.state_checks` answers yes or no; only a failing state runs the
+        Python checks, which raise the detailed error (the same one, in the same order).
+        """
+        if not self._state_passes():
+            self._check_detailed()
+
+    def _state_passes(self):
+        for s in self.slots:
+            g = s.gel
+            g.ensure_geometry()
+            if not mechanics_ok(g.node_positions, g.element_min_jacobian, g.element_phi):
+                return False
+            state_ok = getattr(g.chemistry, "state_ok", None)
+            if state_ok is None or not state_ok(g):
+                return False
+        if self.contact is not None:
+            lx, ly, lz = (float(x) for x in self.contact.box)
+            stacked = np.concatenate([g.node_positions for g in self.gels])
+            if not overlap_free(stacked, self._node_start, self._all_triangles,
+                                self._triangle_start, lx, ly, lz, 1e-9):
+                return False
+        return self.grid is None or bool(all_finite(self.grid.u.reshape(-1)))
+
+    def _check_detailed(self):
         for gi, s in enumerate(self.slots):
             check_mechanics(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
             s.gel.chemistry.check(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
@@ -325,10 +396,12 @@ class World:
 
     def _step(self):
         import time as _t
-        if self.step_count % self.limit_every == 0:
+        # the state at the current nodes: left by the last step (it moved the nodes and
+        # computed it for the occupancy update), or computed here on the first step
+        if not getattr(self, "_state_current", False):
             self._mechanics_state()
-            self.refresh_limits()
-        self._mechanics_state()
+        if self.step_count % self.limit_every == 0:
+            self.refresh_limits()  # leaves the state of the current nodes as it found it
         if self.step_count % self.check_every == 0:
             self.check()
         before = self.budget["gels"] + self.budget["solution"]  # the totals after the last step
@@ -351,11 +424,17 @@ class World:
                 self._mechanics_state()
             for s in self.slots:
                 s.gel.move_nodes(h)
+        self._state_current = False
         t4 = _t.perf_counter()
+        # the next step's mechanics state (positions and W are final for this step): its
+        # geometry serves the hand-over below, so the gels are not measured twice
+        self._mechanics_state()
+        self._state_current = True
+        t4b = _t.perf_counter()
         if self.grid is not None:
             self.update_occupancy()
         t5 = _t.perf_counter()
-        self.timers["exchange"] += (t1 - t0) + (t5 - t4)
+        self.timers["exchange"] += (t1 - t0) + (t5 - t4b)
         self.timers["gels"] += (t2 - t1) + (t4 - t3)
         self.timers["solution"] += t3 - t2
         self._account(before, reaction_gels)

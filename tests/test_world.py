@@ -89,9 +89,33 @@ def test_gels_started_in_contact_never_overlap_and_stay_in_the_box():
     gap = pos[1][:, 0].min() - pos[0][:, 0].max()
     assert gap > -0.5  # surfaces may interleave within the cutoff, never cross
     assert world.contact.last_gel_pairs >= 0
+    # the labels and the grid mask, updated cell by cell, agree with a fresh occupancy
+    labels = world.labels.copy()
+    np.testing.assert_array_equal(world.grid.active.reshape(-1) == 0, labels >= 0)
+    assert world.grid.n_occupied == int((labels >= 0).sum())
+    fresh = World(gels, SolutionGrid((24, 14, 9), 1.0), Contact(box=box), dt=0.02)
+    np.testing.assert_array_equal(fresh.labels, labels)
 
 
 def test_one_gel_world_builds_no_contact_search():
     world = World([_gel_at(8, 8)], SolutionGrid((16, 16, 8), 1.0),
                   Contact(box=(16.0, 16.0, 8.0)), dt=0.02)
     assert world.contact is None
+
+
+def test_a_world_stepped_after_invalidate_state_matches_one_that_never_kept_it():
+    box = (20.0, 14.0, 9.0)
+    worlds = []
+    for keep in (True, False):
+        rng = np.random.default_rng(4)  # the same seeded noise in both worlds
+        gels = [_gel_at(x, 7.0, rng.uniform(-1, 1, (2, 64))) for x in (7.0, 13.0)]
+        world = World(gels, SolutionGrid((20, 14, 9), 1.0), Contact(box=box), dt=0.02)
+        for _ in range(30):
+            if not keep:
+                world.invalidate_state()  # recompute the state at every step
+            world.step()
+        worlds.append(world)
+    for a, b in zip(worlds[0].gels, worlds[1].gels):
+        np.testing.assert_array_equal(a.node_positions, b.node_positions)
+        np.testing.assert_array_equal(a.chemistry.U, b.chemistry.U)
+    np.testing.assert_array_equal(worlds[0].grid.u, worlds[1].grid.u)
