@@ -3,8 +3,10 @@
 Runs the ``thermal-filaments`` scene with the interface plane and the heating rate
 varied one at a time around the scene's values, measures the last complete cycle
 of each run (:func:`analysis.homeostat.cycle_summary`), and prints a table with the
-wall time per period.  Writes ``homeostat.png`` (the default run, as the review's
-Fig. 4b-c), ``homeostat_trends.png`` and ``homeostat_trends.nc`` to ``--out``.
+wall time per period.  Then the error against run time: the scene at a ladder of
+time steps against a reference at ``DT_REFERENCE`` (period and T amplitude of the
+last cycle).  Writes ``homeostat.png`` (the default run, as the review's Fig. 4b-c),
+``homeostat_trends.png``, ``homeostat_trends.nc`` and ``homeostat_dt.nc`` to ``--out``.
 
     python -m experiments.study_homeostat [--out DIR] [--t-end T]
 """
@@ -26,6 +28,8 @@ from experiments.single_gel import run_single_gel
 
 INTERFACE_HEIGHTS = (6.3, 6.4, 6.5, 6.6, 6.7, 6.8, 6.9)
 HEATING_RATES = (0.2, 0.25, 0.3, 0.4)
+DT_LADDER = (0.05, 0.025, 0.0125, 0.00625)
+DT_REFERENCE = 0.003125
 
 
 def run_case(overrides=(), t_end=600.0):
@@ -76,9 +80,34 @@ def main(argv=None):
                "note": "last complete cycle of each run; other parameters as in the scene"})
     write_dataset(table, out / "homeostat_trends.nc")
     _plot_trends(table, out / "homeostat_trends.png")
+    write_dataset(dt_ladder(args.t_end), out / "homeostat_dt.nc")
     print(f"written {out / 'homeostat.png'}, {out / 'homeostat_trends.png'}, "
-          f"{out / 'homeostat_trends.nc'}")
+          f"{out / 'homeostat_trends.nc'}, {out / 'homeostat_dt.nc'}")
     return table
+
+
+def dt_ladder(t_end=600.0, ladder=DT_LADDER, reference=DT_REFERENCE):
+    """Period and T amplitude errors of the scene against a small-dt reference, with wall times."""
+    _, ref = run_case((f"run.dt={reference}",), t_end)
+    rows = []
+    print(f"\nerror against run time (reference dt = {reference}: period "
+          f"{ref['period']:.4f} T0, T amplitude {ref['temperature_amplitude']:.4f} K)")
+    print(f"{'dt':>8} {'wall s':>7} {'period':>9} {'period err':>10} {'dT err':>9}")
+    for dt in ladder:
+        _, s = run_case((f"run.dt={dt}",), t_end)
+        err_p = abs(s["period"] / ref["period"] - 1.0)
+        err_a = abs(s["temperature_amplitude"] / ref["temperature_amplitude"] - 1.0)
+        rows.append((dt, s["wall_s"], s["period"], err_p, err_a))
+        print(f"{dt:8.5f} {s['wall_s']:7.2f} {s['period']:9.4f} {err_p:10.2e} {err_a:9.2e}")
+    rows = np.array(rows)
+    return xr.Dataset(
+        {"wall_s": ("dt", rows[:, 1], {"units": "s"}),
+         "period": ("dt", rows[:, 2], {"units": "T0"}),
+         "period_error": ("dt", rows[:, 3], {"units": "1"}),
+         "temperature_amplitude_error": ("dt", rows[:, 4], {"units": "1"})},
+        coords={"dt": ("dt", rows[:, 0], {"units": "T0"})},
+        attrs={"scene": "thermal-filaments", "t_end": t_end, "dt_reference": reference,
+               "reference_period": ref["period"], "reference_wall_s": ref["wall_s"]})
 
 
 def _plot_trends(table, path):
