@@ -22,7 +22,12 @@ filament resists a small bend only through the gel around its nodes; the angle
 term takes over at finite angles (restoring torque ``ka psi^3 / 2``; at psi = 30
 degrees it is 0.18 ka, at 60 degrees 0.75 ka; ``tests/test_filaments.py`` checks
 the psi^4 law).  A compressed filament is therefore held straight by the gel's
-shear stiffness alone.
+shear stiffness alone.  Measured in a gel (a filament through a bonded 4 x 4 x 5
+element block, lateral load on its top node): a load of 1e-4 tilts the top bond 3.43
+degrees with ka = 0 and 3.27 with ka = 0.1, 5 % less; a load of 1e-3 tilts it 30.8
+and 23.2 degrees, 25 % less.  So the filaments resist bending as the review
+describes only once they are visibly bent; in the homeostat's cycle they stay
+straight and the angle term changes nothing measurable (:mod:`gels.thermal`).
 
 The force kernel has a plain numpy twin, :func:`filament_forces_reference`, and a
 test compares them and checks the forces against finite differences of
