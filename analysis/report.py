@@ -9,6 +9,11 @@ v(t), the floor snapshot when present) are written next to each file as
 histogram) as ``analysis_outcomes.png`` and ``analysis_frequency.png`` in the folder
 of the first file, or all of them in ``out_dir`` if given.
 
+Runs of the thermal gel with filaments (datasets with ``tip_height`` and
+``temperature``) are not assemblies: each gets a line with its cycle
+(:func:`analysis.homeostat.cycle_summary`) and the figure ``<stem>_homeostat.png``
+instead, and they stay out of the outcome table.
+
 Knows nothing about simulations: reads datasets only.
 """
 
@@ -60,6 +65,22 @@ def _replica_figures(ds: xr.Dataset, source: Path, stem: str, folder: Path) -> l
     return written
 
 
+def is_homeostat(ds: xr.Dataset) -> bool:
+    """A thermal-gel run (tip height and temperature recorded)."""
+    return "tip_height" in ds and "temperature" in ds
+
+
+def _homeostat_line(ds: xr.Dataset, label: str) -> str:
+    from analysis.homeostat import cycle_summary
+    s = cycle_summary(ds)
+    if s["n_cycles"] == 0:
+        return f"{label}: no complete cycle (the tips never crossed the plane twice upwards)"
+    return (f"{label}: {s['n_cycles']} cycles, last period {s['period']:.2f} T0, T "
+            f"{s['temperature_min']:.2f}-{s['temperature_max']:.2f} K, tip amplitude "
+            f"{s['tip_amplitude']:.3f} L0, {'converged' if s['converged'] else 'not converged'} "
+            f"(last two cycles differ by {s['change']:.1e})")
+
+
 def analyze(paths, *, out_dir=None, figures: bool = True, echo: bool = True,
             **classify_options) -> tuple[str, list[Path]]:
     """Classify every replica in ``paths``; return (table text, figure paths).
@@ -71,10 +92,19 @@ def analyze(paths, *, out_dir=None, figures: bool = True, echo: bool = True,
     files = expand_paths(paths)
     outcomes: list[ReplicaOutcome] = []
     figure_paths: list[Path] = []
+    homeostat_lines: list[str] = []
     for path in files:
         with xr.open_dataset(path) as ds:
             ds = ds.load()
         folder = Path(out_dir) if out_dir is not None else path.parent
+        if is_homeostat(ds):
+            homeostat_lines.append(_homeostat_line(ds, path.stem))
+            if figures:
+                from analysis.plots import plot_homeostat
+                target = folder / f"{path.stem}_homeostat.png"
+                plot_homeostat(ds, target, title=path.stem)
+                figure_paths.append(target)
+            continue
         if "seed" in ds.dims:
             replica_outcomes = ensemble_outcomes(ds, **classify_options)
             for i, outcome in enumerate(replica_outcomes):
@@ -87,8 +117,13 @@ def analyze(paths, *, out_dir=None, figures: bool = True, echo: bool = True,
             outcomes.append(classify(ds, label=path.stem, **classify_options))
             if figures:
                 figure_paths += _replica_figures(ds, path, path.stem, folder)
+    if not outcomes:
+        text = "\n".join(homeostat_lines)
+        if echo:
+            print(text)
+        return text, figure_paths
     table = outcome_table(outcomes)
-    text = format_table(table, outcomes)
+    text = "\n".join(homeostat_lines + [format_table(table, outcomes)])
     if figures:
         folder = Path(out_dir) if out_dir is not None else files[0].parent
         target = folder / "analysis_outcomes.png"

@@ -68,3 +68,13 @@ def test_inputs_are_checked(tmp_path):
     fig = plot_homeostat(ds, tmp_path / "h.png")
     assert (tmp_path / "h.png").stat().st_size > 1000
     assert len(fig.axes) == 3
+
+
+def test_analyze_reports_a_homeostat_run_by_its_cycle(tmp_path):
+    from analysis.report import analyze
+    path = tmp_path / "thermal.nc"
+    _dataset(level=0.0).to_netcdf(path)
+    text, figures = analyze([path], echo=False)
+    assert "8 cycles, last period 40.00 T0" in text and "converged" in text
+    assert "pinwheel" not in text
+    assert [p.name for p in figures] == ["thermal_homeostat.png"]
