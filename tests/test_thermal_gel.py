@@ -165,3 +165,17 @@ def test_cycle_converges_as_dt_shrinks():
     err = table.period_error.values
     assert err[0] < 1e-2 and err[1] < 5e-3
     assert err[1] < err[0]
+
+
+def test_heating_gates_fraction_and_any():
+    _, scene, _ = load_scene("thermal-filaments")
+    gel = build_gel(scene)
+    chem = gel.chemistry
+    top = gel.filaments.chains[:, -1]
+    gel.node_positions[top[0], 2] += 2.0  # first tip well above the plane, the others below
+    gel.node_positions[top[1:], 2] -= 2.0
+    assert chem.fraction_above(gel) == pytest.approx(1.0 / 3.0)
+    chem.gate = "any"
+    assert chem.fraction_above(gel) == 1.0
+    gel.node_positions[top[0], 2] -= 4.0
+    assert chem.fraction_above(gel) == 0.0
