@@ -35,6 +35,7 @@ import math
 
 import numpy as np
 
+from chemotaxis.batch import GelBatch, batchable
 from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, gel_exchange,
                                  spread_to_grid)
 from chemotaxis.labels import relabel
@@ -124,6 +125,8 @@ class World:
             self.labels = -np.ones(int(np.prod(grid.shape)), dtype=np.int64)
             self._cell_volume = grid.h ** 3
             self._check_grid_holds_gels()
+        self._batch = self._make_batch()
+        if grid is not None:
             self.update_occupancy(handover=False)
         self.step_count = 0
         self.time = 0.0
@@ -136,8 +139,26 @@ class World:
                        "residual": 0.0, "max_step_residual": 0.0}
         self.timers = {"gels": 0.0, "solution": 0.0, "exchange": 0.0, "contact": 0.0}
 
+    def _make_batch(self):
+        """All gels in one kernel call per part (:mod:`chemotaxis.batch`), when they allow it."""
+        if not batchable(self.gels):
+            return None
+        return GelBatch(self.slots, self.grid is not None,
+                        all(g.chemistry.light is None for g in self.gels))
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_batch"] = None  # views do not survive pickling: rebuilt from the gels' arrays
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._batch = self._make_batch()
+
     # -- amounts ---------------------------------------------------------------------
     def amount_in_gels(self) -> float:
+        if getattr(self, "_batch", None) is not None:
+            return self._batch.amount_in_gels()
         return float(sum(g.chemistry.U.sum() for g in self.gels))
 
     def amount_in_solution(self) -> float:
@@ -166,7 +187,7 @@ class World:
         """
         grid = self.grid
         nx, ny, nz = grid.shape
-        stacked = np.concatenate([g.node_positions for g in self.gels])
+        stacked = self._stacked_positions()
         new_cells, new_start = cells_inside_surfaces(stacked, self._node_start,
                                                      self._all_triangles, self._triangle_start,
                                                      grid.h, nx, ny, nz)
@@ -195,6 +216,11 @@ class World:
         self.work["occupancy_cells"] = new_cells.size + old_cells.size
         for gi, s in enumerate(self.slots):
             s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
+
+    def _stacked_positions(self):
+        if self._batch is not None:
+            return self._batch.node_positions
+        return np.concatenate([g.node_positions for g in self.gels])
 
     def _cell_centres(self, flat):
         ny, nz = self.grid.shape[1], self.grid.shape[2]
@@ -225,6 +251,16 @@ class World:
         grid = self.grid
         nx, ny, nz = grid.shape
         u_flat = grid.u.reshape(-1)
+        batch = self._batch
+        n_direct = None if batch is None else batch.exchange(
+            self.labels, grid.h, grid.shape, u_flat, self.dt, 1.0 / self._cell_volume)
+        if n_direct is not None:
+            # every gel's probes and fluxes, then every gel's spread to the grid; the direct
+            # exchange touches neither the grid nor the fluxes, so it may come after them
+            if n_direct:
+                self._direct_exchange()
+            self.work["exchange_cells"] = batch.exchange_cells
+            return
         n_direct = 0
         for gi, s in enumerate(self.slots):
             g = s.gel
@@ -333,8 +369,11 @@ class World:
                                 [s.extra_force for s in self.slots])
             self.work["contact_items"] = self.contact.last_close_work
         t1 = _t.perf_counter()
-        for s in self.slots:
-            s.gel.compute_velocity(s.extra_force if self.contact is not None else None)
+        if self._batch is not None:
+            self._batch.velocity(self.contact is not None)
+        else:
+            for s in self.slots:
+                s.gel.compute_velocity(s.extra_force if self.contact is not None else None)
         t2 = _t.perf_counter()
         self.timers["contact"] += t1 - t0
         self.timers["gels"] += t2 - t1
@@ -353,7 +392,13 @@ class World:
             self._check_detailed()
 
     def _state_passes(self):
-        for s in self.slots:
+        if self._batch is not None:
+            for g in self.gels:
+                if not g.geometry_current:
+                    g.update_geometry()
+            if not self._batch.state_ok():
+                return False
+        for s in (self.slots if self._batch is None else ()):
             g = s.gel
             g.ensure_geometry()
             if not mechanics_ok(g.node_positions, g.element_min_jacobian, g.element_phi):
@@ -363,7 +408,7 @@ class World:
                 return False
         if self.contact is not None:
             lx, ly, lz = (float(x) for x in self.contact.box)
-            stacked = np.concatenate([g.node_positions for g in self.gels])
+            stacked = self._stacked_positions()
             if not overlap_free(stacked, self._node_start, self._all_triangles,
                                 self._triangle_start, lx, ly, lz, 1e-9):
                 return False
@@ -398,6 +443,11 @@ class World:
         import time as _t
         # the state at the current nodes: left by the last step (it moved the nodes and
         # computed it for the occupancy update), or computed here on the first step
+        if self._batch is not None:
+            if self._state_current:
+                self._batch.sync()  # arrays or parameter sets replaced from outside
+            else:
+                self._batch.revalidate()  # and the flags, after invalidate_state
         if not getattr(self, "_state_current", False):
             self._mechanics_state()
         if self.step_count % self.limit_every == 0:
@@ -409,10 +459,13 @@ class World:
         if self.grid is not None:
             self.exchange()
         t1 = _t.perf_counter()
-        reaction_gels = 0.0
-        for s in self.slots:
-            s.gel.chemistry.step(s.gel, self.dt, self.time, step=self.step_count)
-            reaction_gels += s.gel.chemistry.last_reaction_change
+        if self._batch is not None and self._batch.with_chemistry:
+            reaction_gels = self._batch.chemistry(self.dt)
+        else:
+            reaction_gels = 0.0
+            for s in self.slots:
+                s.gel.chemistry.step(s.gel, self.dt, self.time, step=self.step_count)
+                reaction_gels += s.gel.chemistry.last_reaction_change
         t2 = _t.perf_counter()
         if self.grid is not None:
             with threads_for(int(np.prod(self.grid.shape)), PARALLEL_MIN_CELLS):
@@ -422,8 +475,11 @@ class World:
         for sub in range(self.n_sub):
             if sub > 0:
                 self._mechanics_state()
-            for s in self.slots:
-                s.gel.move_nodes(h)
+            if self._batch is not None:
+                self._batch.move(h)
+            else:
+                for s in self.slots:
+                    s.gel.move_nodes(h)
         self._state_current = False
         t4 = _t.perf_counter()
         # the next step's mechanics state (positions and W are final for this step): its

@@ -57,7 +57,8 @@ def _velocity_at(gel, positions, extra_force):
 
 def mechanical_rate(gel, extra_force=None, iterations=60, seed=0) -> float:
     """Estimate of ``lambda_max`` of the Jacobian of ``r -> dr/dt`` (1/time)."""
-    pos0 = gel.node_positions.copy()
+    original = gel.node_positions  # restored as the same array (a world may hold a view)
+    pos0 = original.copy()
     lat = gel.mesh.reference_positions.astype(np.int64).sum(axis=1)
     rng = np.random.default_rng(seed)
     vec = np.repeat(np.where(lat % 2 == 0, 1.0, -1.0)[:, None], 3, axis=1)
@@ -80,7 +81,8 @@ def mechanical_rate(gel, extra_force=None, iterations=60, seed=0) -> float:
             rate = norm
             vec = jv / norm
     finally:
-        gel.node_positions = pos0
+        gel.node_positions = original
+        original[...] = pos0
         gel.compute_velocity(extra_force)
     return float(rate)
 

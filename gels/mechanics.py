@@ -54,6 +54,100 @@ _PARTNERS = PARTNERS
 _NODE_FACES = NODE_FACES
 
 
+@njit(cache=True, inline="always")
+def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi0, chi1, c0v0,
+                phi0, k, face_area_vectors, element_volume, element_centroid, element_phi,
+                element_pressure, element_min_jacobian, node_contrib):
+    """Element m of :func:`element_forces` (``c (8, 3)`` scratch for its corners,
+    ``pi_c`` its interaction coefficient when ``has_pi``, ``k = c0v0 / 12``)."""
+    fn = _FACE_NODES
+    for l in range(8):
+        n = element_nodes[m, l]
+        c[l, 0] = node_positions[n, 0]
+        c[l, 1] = node_positions[n, 1]
+        c[l, 2] = node_positions[n, 2]
+    vol = 0.0
+    for f in range(6):
+        a0 = fn[f, 0]
+        a1 = fn[f, 1]
+        a2 = fn[f, 2]
+        a3 = fn[f, 3]
+        d1x = c[a2, 0] - c[a0, 0]
+        d1y = c[a2, 1] - c[a0, 1]
+        d1z = c[a2, 2] - c[a0, 2]
+        d2x = c[a3, 0] - c[a1, 0]
+        d2y = c[a3, 1] - c[a1, 1]
+        d2z = c[a3, 2] - c[a1, 2]
+        ax = 0.5 * (d1y * d2z - d1z * d2y)
+        ay = 0.5 * (d1z * d2x - d1x * d2z)
+        az = 0.5 * (d1x * d2y - d1y * d2x)
+        face_area_vectors[m, f, 0] = ax
+        face_area_vectors[m, f, 1] = ay
+        face_area_vectors[m, f, 2] = az
+        fx = 0.25 * (c[a0, 0] + c[a1, 0] + c[a2, 0] + c[a3, 0]) - c[0, 0]
+        fy = 0.25 * (c[a0, 1] + c[a1, 1] + c[a2, 1] + c[a3, 1]) - c[0, 1]
+        fz = 0.25 * (c[a0, 2] + c[a1, 2] + c[a2, 2] + c[a3, 2]) - c[0, 2]
+        vol += ax * fx + ay * fy + az * fz
+    vol /= 3.0
+    element_volume[m] = vol
+    p = phi0 / vol
+    element_phi[m] = p
+    pres = -(p + np.log1p(-p) + (chi0 + chi1 * p) * p * p) + c0v0 * p / (2.0 * phi0)
+    if has_pi:
+        pres += pi_c * p ** pi_power
+    element_pressure[m] = pres
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for l in range(8):
+        sx += c[l, 0]
+        sy += c[l, 1]
+        sz += c[l, 2]
+    element_centroid[m, 0] = sx / 8.0
+    element_centroid[m, 1] = sy / 8.0
+    element_centroid[m, 2] = sz / 8.0
+    worst = np.inf
+    for l in range(8):
+        a0 = l & 6
+        b0 = l & 5
+        c0 = l & 3
+        exx = c[a0 | 1, 0] - c[a0, 0]
+        exy = c[a0 | 1, 1] - c[a0, 1]
+        exz = c[a0 | 1, 2] - c[a0, 2]
+        eyx = c[b0 | 2, 0] - c[b0, 0]
+        eyy = c[b0 | 2, 1] - c[b0, 1]
+        eyz = c[b0 | 2, 2] - c[b0, 2]
+        ezx = c[c0 | 4, 0] - c[c0, 0]
+        ezy = c[c0 | 4, 1] - c[c0, 1]
+        ezz = c[c0 | 4, 2] - c[c0, 2]
+        det = (exx * (eyy * ezz - eyz * ezy) - exy * (eyx * ezz - eyz * ezx)
+               + exz * (eyx * ezy - eyy * ezx))
+        if det < worst or det != det:
+            worst = det
+    element_min_jacobian[m] = worst
+    q = 0.25 * pres
+    for l in range(8):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        for j in range(4):
+            pp = _PARTNERS[l, j]
+            fx += c[pp, 0] - c[l, 0]
+            fy += c[pp, 1] - c[l, 1]
+            fz += c[pp, 2] - c[l, 2]
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        for j in range(3):
+            f = _NODE_FACES[l, j]
+            gx += face_area_vectors[m, f, 0]
+            gy += face_area_vectors[m, f, 1]
+            gz += face_area_vectors[m, f, 2]
+        node_contrib[m, l, 0] = k * fx + q * gx
+        node_contrib[m, l, 1] = k * fy + q * gy
+        node_contrib[m, l, 2] = k * fz + q * gz
+
+
 @njit(cache=True, parallel=True)
 def element_forces(node_positions, element_nodes, pi_coeff, pi_power, chi0, chi1, c0v0, phi0,
                    face_area_vectors, element_volume, element_centroid, element_phi,
@@ -70,94 +164,42 @@ def element_forces(node_positions, element_nodes, pi_coeff, pi_power, chi0, chi1
     n_el = element_nodes.shape[0]
     has_pi = pi_coeff.shape[0] > 0
     k = c0v0 / 12.0
-    fn = _FACE_NODES
     for m in prange(n_el):
         c = np.empty((8, 3))  # hoisted out of the loop by numba's parfor pass
-        for l in range(8):
-            n = element_nodes[m, l]
-            c[l, 0] = node_positions[n, 0]
-            c[l, 1] = node_positions[n, 1]
-            c[l, 2] = node_positions[n, 2]
-        vol = 0.0
-        for f in range(6):
-            a0 = fn[f, 0]
-            a1 = fn[f, 1]
-            a2 = fn[f, 2]
-            a3 = fn[f, 3]
-            d1x = c[a2, 0] - c[a0, 0]
-            d1y = c[a2, 1] - c[a0, 1]
-            d1z = c[a2, 2] - c[a0, 2]
-            d2x = c[a3, 0] - c[a1, 0]
-            d2y = c[a3, 1] - c[a1, 1]
-            d2z = c[a3, 2] - c[a1, 2]
-            ax = 0.5 * (d1y * d2z - d1z * d2y)
-            ay = 0.5 * (d1z * d2x - d1x * d2z)
-            az = 0.5 * (d1x * d2y - d1y * d2x)
-            face_area_vectors[m, f, 0] = ax
-            face_area_vectors[m, f, 1] = ay
-            face_area_vectors[m, f, 2] = az
-            fx = 0.25 * (c[a0, 0] + c[a1, 0] + c[a2, 0] + c[a3, 0]) - c[0, 0]
-            fy = 0.25 * (c[a0, 1] + c[a1, 1] + c[a2, 1] + c[a3, 1]) - c[0, 1]
-            fz = 0.25 * (c[a0, 2] + c[a1, 2] + c[a2, 2] + c[a3, 2]) - c[0, 2]
-            vol += ax * fx + ay * fy + az * fz
-        vol /= 3.0
-        element_volume[m] = vol
-        p = phi0 / vol
-        element_phi[m] = p
-        pres = -(p + np.log1p(-p) + (chi0 + chi1 * p) * p * p) + c0v0 * p / (2.0 * phi0)
-        if has_pi:
-            pres += pi_coeff[m] * p ** pi_power
-        element_pressure[m] = pres
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for l in range(8):
-            sx += c[l, 0]
-            sy += c[l, 1]
-            sz += c[l, 2]
-        element_centroid[m, 0] = sx / 8.0
-        element_centroid[m, 1] = sy / 8.0
-        element_centroid[m, 2] = sz / 8.0
-        worst = np.inf
-        for l in range(8):
-            a0 = l & 6
-            b0 = l & 5
-            c0 = l & 3
-            exx = c[a0 | 1, 0] - c[a0, 0]
-            exy = c[a0 | 1, 1] - c[a0, 1]
-            exz = c[a0 | 1, 2] - c[a0, 2]
-            eyx = c[b0 | 2, 0] - c[b0, 0]
-            eyy = c[b0 | 2, 1] - c[b0, 1]
-            eyz = c[b0 | 2, 2] - c[b0, 2]
-            ezx = c[c0 | 4, 0] - c[c0, 0]
-            ezy = c[c0 | 4, 1] - c[c0, 1]
-            ezz = c[c0 | 4, 2] - c[c0, 2]
-            det = (exx * (eyy * ezz - eyz * ezy) - exy * (eyx * ezz - eyz * ezx)
-                   + exz * (eyx * ezy - eyy * ezx))
-            if det < worst or det != det:
-                worst = det
-        element_min_jacobian[m] = worst
-        q = 0.25 * pres
-        for l in range(8):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            for j in range(4):
-                pp = _PARTNERS[l, j]
-                fx += c[pp, 0] - c[l, 0]
-                fy += c[pp, 1] - c[l, 1]
-                fz += c[pp, 2] - c[l, 2]
-            gx = 0.0
-            gy = 0.0
-            gz = 0.0
-            for j in range(3):
-                f = _NODE_FACES[l, j]
-                gx += face_area_vectors[m, f, 0]
-                gy += face_area_vectors[m, f, 1]
-                gz += face_area_vectors[m, f, 2]
-            node_contrib[m, l, 0] = k * fx + q * gx
-            node_contrib[m, l, 1] = k * fy + q * gy
-            node_contrib[m, l, 2] = k * fz + q * gz
+        pi_c = pi_coeff[m] if has_pi else 0.0
+        element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi0, chi1,
+                    c0v0, phi0, k, face_area_vectors, element_volume, element_centroid,
+                    element_phi, element_pressure, element_min_jacobian, node_contrib)
+
+
+@njit(cache=True, inline="always")
+def gather_one(node_element_start, node_element, node_element_local, node_contrib, element_phi,
+               extra_force, has_extra, with_mobility, lambda0, phi0, out, n):
+    """Node n of :func:`gather_node_velocity`."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    acc = 0.0
+    s0 = node_element_start[n]
+    s1 = node_element_start[n + 1]
+    for s in range(s0, s1):
+        m = node_element[s]
+        l = node_element_local[s]
+        fx += node_contrib[m, l, 0]
+        fy += node_contrib[m, l, 1]
+        fz += node_contrib[m, l, 2]
+        acc += element_phi[m]
+    if has_extra:
+        fx += extra_force[n, 0]
+        fy += extra_force[n, 1]
+        fz += extra_force[n, 2]
+    mob = 1.0
+    if with_mobility:
+        phibar = acc / (s1 - s0)
+        mob = 8.0 * lambda0 * (1.0 - phibar) / np.sqrt(phibar / phi0)
+    out[n, 0] = mob * fx
+    out[n, 1] = mob * fy
+    out[n, 2] = mob * fz
 
 
 @njit(cache=True, parallel=True)
@@ -171,30 +213,8 @@ def gather_node_velocity(node_element_start, node_element, node_element_local, n
     n_nodes = out.shape[0]
     has_extra = extra_force.shape[0] > 0
     for n in prange(n_nodes):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        acc = 0.0
-        s0 = node_element_start[n]
-        s1 = node_element_start[n + 1]
-        for s in range(s0, s1):
-            m = node_element[s]
-            l = node_element_local[s]
-            fx += node_contrib[m, l, 0]
-            fy += node_contrib[m, l, 1]
-            fz += node_contrib[m, l, 2]
-            acc += element_phi[m]
-        if has_extra:
-            fx += extra_force[n, 0]
-            fy += extra_force[n, 1]
-            fz += extra_force[n, 2]
-        mob = 1.0
-        if with_mobility:
-            phibar = acc / (s1 - s0)
-            mob = 8.0 * lambda0 * (1.0 - phibar) / np.sqrt(phibar / phi0)
-        out[n, 0] = mob * fx
-        out[n, 1] = mob * fy
-        out[n, 2] = mob * fz
+        gather_one(node_element_start, node_element, node_element_local, node_contrib,
+                   element_phi, extra_force, has_extra, with_mobility, lambda0, phi0, out, n)
 
 
 def mixing_free_energy_density(phi, chi0, chi1):

@@ -37,10 +37,13 @@ def threads_for(n_items, threshold=PARALLEL_MIN_ELEMENTS):
         outermost = True
     else:
         outermost = False
-    numba.set_num_threads(_outer_threads[0] if n_items >= threshold else 1)
+    wanted = _outer_threads[0] if n_items >= threshold else 1
+    if wanted != previous:  # setting costs a few microseconds even when nothing changes
+        numba.set_num_threads(wanted)
     try:
         yield
     finally:
-        numba.set_num_threads(previous)
+        if numba.get_num_threads() != previous:
+            numba.set_num_threads(previous)
         if outermost:
             _outer_threads.clear()

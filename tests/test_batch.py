@@ -1,0 +1,117 @@
+"""The batched world step (all gels in one kernel call per part) is bitwise the per-gel one."""
+
+import pickle
+
+import numpy as np
+
+import chemotaxis.world as world_module
+from chemotaxis.batch import gel_amounts, numpy_sum
+from chemotaxis.contact import Contact
+from chemotaxis.world import World
+from gels import Gel, GelParams, box_mesh
+from gels.bz import BZChemistry
+from gels.equilibrium import equilibrium_stretch
+from solution_field import SolutionGrid
+
+PARAMS = GelParams()
+STRETCH = equilibrium_stretch(PARAMS)
+BOX = (26.0, 16.0, 9.0)
+
+
+def test_numpy_sum_is_numpys_pairwise_sum_bitwise():
+    rng = np.random.default_rng(4)
+    for n in list(range(0, 700)) + [1023, 1024, 1025, 5000, 8192, 8193, 40_001]:
+        values = rng.standard_normal(n) * 10.0 ** rng.uniform(-6, 6, n)
+        assert numpy_sum(values, 0, n) == values.sum(), n
+    values = rng.standard_normal(300)
+    assert numpy_sum(values, 17, 250) == values[17:250].sum()
+    start = np.array([0, 10, 10, 300], dtype=np.int64)
+    assert gel_amounts(values, start) == sum(values[a:b].sum() for a, b in
+                                             zip(start[:-1], start[1:]))
+
+
+def _gels():
+    """Three gels of different meshes; the first two 0.3 apart (contact, touching faces)."""
+    out = []
+    for i, (shape, x, y) in enumerate((((5, 5, 5), 8.0, 8.0), ((4, 5, 3), 8.0, 8.0),
+                                       ((5, 4, 4), 19.5, 8.0))):
+        gel = Gel(box_mesh(shape), PARAMS, BZChemistry(noise=0.05, seed=10 + i), stretch=STRETCH)
+        pos = gel.node_positions
+        lo, hi = pos.min(axis=0), pos.max(axis=0)
+        offset = [x - (lo[0] if i == 1 else hi[0] if i == 0 else 0.5 * (lo[0] + hi[0])),
+                  y - 0.5 * (lo[1] + hi[1]), 0.0]
+        gel.node_positions = np.ascontiguousarray(pos + offset)
+        gel.update_geometry()
+        out.append(gel)
+    # gel 0 ends at x = 8 and gel 1 starts at 8.3: their surfaces face each other
+    out[1].node_positions[:, 0] += 0.3
+    out[1].update_geometry()
+    return out
+
+
+def _world(batched, monkeypatch):
+    with monkeypatch.context() as m:
+        if not batched:
+            m.setattr(world_module, "batchable", lambda gels: False)
+        world = World(_gels(), SolutionGrid((26, 16, 9), 1.0), Contact(box=BOX), dt=0.02)
+    assert (world._batch is not None) == batched
+    return world
+
+
+def _state(world):
+    out = {"u": world.grid.u.copy(), "labels": world.labels.copy(),
+           **{f"budget_{k}": np.array(v) for k, v in world.budget.items()}}
+    for i, g in enumerate(world.gels):
+        chem = g.chemistry
+        out.update({f"pos{i}": g.node_positions.copy(), f"vel{i}": g.node_velocity.copy(),
+                    f"U{i}": chem.U.copy(), f"W{i}": chem.W.copy(),
+                    f"phi{i}": g.element_phi.copy(), f"vol{i}": g.element_volume.copy(),
+                    f"inflow{i}": np.array(chem.last_surface_inflow),
+                    f"change{i}": np.array(chem.last_reaction_change),
+                    f"fallback{i}": np.array(chem.fallback_elements)})
+    return out
+
+
+def _assert_bitwise(a, b):
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_batched_world_of_different_meshes_steps_bitwise_as_the_per_gel_world(monkeypatch):
+    batched, per_gel = _world(True, monkeypatch), _world(False, monkeypatch)
+    for _ in range(150):
+        batched.step()
+        per_gel.step()
+    _assert_bitwise(_state(batched), _state(per_gel))
+    # the gels' arrays are views into the stacks and stayed so
+    b = batched._batch
+    assert all(g.node_positions.base is b.node_positions for g in batched.gels)
+    assert all(g.chemistry.U.base is b.U for g in batched.gels)
+    assert batched.contact.last_gel_pairs > 0 or batched.work["contact_items"] > 0
+
+
+def test_batched_world_picks_up_replaced_arrays_and_parameters(monkeypatch):
+    worlds = [_world(True, monkeypatch), _world(False, monkeypatch)]
+    for step in range(60):
+        for w in worlds:
+            w.step()
+            if step == 20:  # a new parameter set and new arrays, without invalidate_state
+                g = w.gels[2]
+                g.params = g.params.replace(chi0=g.params.chi0 + 0.02)
+                g.node_positions = np.ascontiguousarray(g.node_positions + [0.05, 0.0, 0.0])
+                g.chemistry.W = g.chemistry.W * 1.01
+    _assert_bitwise(_state(worlds[0]), _state(worlds[1]))
+
+
+def test_pickled_batched_world_continues_bitwise(monkeypatch):
+    world = _world(True, monkeypatch)
+    for _ in range(30):
+        world.step()
+    copy = pickle.loads(pickle.dumps(world))
+    assert copy._batch is not None and copy._batch is not world._batch
+    assert all(g.node_positions.base is copy._batch.node_positions for g in copy.gels)
+    for _ in range(40):
+        world.step()
+        copy.step()
+    _assert_bitwise(_state(world), _state(copy))
