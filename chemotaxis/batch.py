@@ -268,6 +268,101 @@ def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi
             reaction_change[g] = numpy_sum(U, e0, e1) - before
 
 
+@njit(cache=True, inline="always")
+def _np_minimum(a, b):
+    """``np.minimum`` of two floats (NaN propagates)."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a <= b else b
+
+
+@njit(cache=True, inline="always")
+def _np_maximum(a, b):
+    """``np.maximum`` of two floats (NaN propagates)."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a >= b else b
+
+
+@njit(cache=True)
+def _nearest_element(element_centroid, e0, e1, x, y, z):
+    """:func:`chemotaxis.occupancy.nearest_points` of one point among elements e0:e1."""
+    best = np.inf
+    arg = 0
+    for m in range(e1 - e0):
+        dx = element_centroid[e0 + m, 0] - x
+        dy = element_centroid[e0 + m, 1] - y
+        dz = element_centroid[e0 + m, 2] - z
+        d = dx * dx + dy * dy + dz * dz
+        if d < best:
+            best = d
+            arg = m
+    return e0 + arg
+
+
+@njit(cache=True)
+def batch_handover(element_start, U, element_volume, element_phi, element_centroid,
+                   new_cells, new_start, covered, old_cells, old_start, uncovered, u_flat, h,
+                   ny, nz, cell_volume):
+    """The world's hand-over of u (:meth:`chemotaxis.world.World._handover`) for every gel.
+
+    Per gel, in gel order: each covered cell (``new_cells`` where ``covered``) gives its
+    amount ``u h^3`` to the nearest element and is emptied; then each uncovered cell
+    (``old_cells`` where ``uncovered``) receives from its nearest element
+    ``min(ut h^3, U / (2 k))`` (at least 0; ``k`` the uncovered cells that element
+    serves), all amounts taken from the U after the covered cells' gifts.  The same
+    operations in the same order as the numpy form, so bitwise equal.
+    """
+    for g in range(element_start.shape[0] - 1):
+        e0 = element_start[g]
+        e1 = element_start[g + 1]
+        for i in range(new_start[g], new_start[g + 1]):
+            if covered[i]:
+                c = new_cells[i]
+                ci, rem = divmod(c, ny * nz)
+                cj, ck = divmod(rem, nz)
+                m = _nearest_element(element_centroid, e0, e1, (ci + 0.5) * h,
+                                     (cj + 0.5) * h, (ck + 0.5) * h)
+                U[m] += u_flat[c] * cell_volume
+                u_flat[c] = 0.0
+        a = old_start[g]
+        b = old_start[g + 1]
+        n_un = 0
+        for i in range(a, b):
+            if uncovered[i]:
+                n_un += 1
+        if n_un == 0:
+            continue
+        elem = np.empty(n_un, dtype=np.int64)
+        cells = np.empty(n_un, dtype=np.int64)
+        counts = np.zeros(e1 - e0, dtype=np.int64)
+        j = 0
+        for i in range(a, b):
+            if uncovered[i]:
+                c = old_cells[i]
+                ci, rem = divmod(c, ny * nz)
+                cj, ck = divmod(rem, nz)
+                m = _nearest_element(element_centroid, e0, e1, (ci + 0.5) * h,
+                                     (cj + 0.5) * h, (ck + 0.5) * h)
+                elem[j] = m
+                cells[j] = c
+                counts[m - e0] += 1
+                j += 1
+        amount = np.empty(n_un)
+        for j in range(n_un):
+            m = elem[j]
+            ut = U[m] / (element_volume[m] * (1.0 - element_phi[m]))
+            x = _np_minimum(ut * cell_volume, 0.5 * U[m] / counts[m - e0])
+            amount[j] = _np_maximum(x, 0.0)
+        for j in range(n_un):
+            U[elem[j]] -= amount[j]
+            u_flat[cells[j]] = amount[j] / cell_volume
+
+
 # -- the batch -----------------------------------------------------------------------
 
 def _offsets(counts):
@@ -479,6 +574,12 @@ class GelBatch:
                 chem.last_reaction_change = change[i]
             total += chem.last_reaction_change
         return total
+
+    def handover(self, new_cells, new_start, covered, old_cells, old_start, uncovered, u_flat,
+                 h, shape, cell_volume):
+        batch_handover(self.element_start, self.U, self.element_volume, self.element_phi,
+                       self.element_centroid, new_cells, new_start, covered, old_cells,
+                       old_start, uncovered, u_flat, h, shape[1], shape[2], cell_volume)
 
     def amount_in_gels(self) -> float:
         return float(gel_amounts(self.U, self.element_start))

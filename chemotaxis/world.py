@@ -24,7 +24,11 @@ Step 1 of the next step is computed at the end of this one, right after the move
 (positions and the catalyst are final then, so it is the same state), and serves the
 hand-over of step 6 too: the gels are measured once per step.  Code that changes
 what the mechanics reads between steps (node positions, W, gel parameters such as a
-temperature) must call :meth:`World.invalidate_state` before the next step.
+temperature) must call :meth:`World.invalidate_state` before the next step; so must code
+that writes into the grid's u in place (the budget's pass over u at the end of a step
+also answers the next step's check for a finite u; assigning ``grid.u = ...`` is seen).
+The gels' arrays are views into the stacks of :mod:`chemotaxis.batch` when all gels
+are plain BZ gels without filaments: one compiled call per part serves all gels.
 The checks of step 2 are compiled yes/no passes (:mod:`chemotaxis.state_checks`);
 only a failing state runs the Python checks that build the error.
 """
@@ -45,7 +49,7 @@ from gels.checks import check_mechanics, mechanical_dt_limit
 from gels.errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.surface import PrescribedSurface
-from gels.threads import PARALLEL_MIN_CELLS, threads_for
+from gels.threads import PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, threads_for
 
 
 class _GelSlot:
@@ -149,6 +153,7 @@ class World:
     def __getstate__(self):
         state = self.__dict__.copy()
         state["_batch"] = None  # views do not survive pickling: rebuilt from the gels' arrays
+        state["_threads_held"] = False  # a checkpoint is written inside run()
         return state
 
     def __setstate__(self, state):
@@ -202,7 +207,13 @@ class World:
         uncovered = np.empty(old_cells.size, dtype=np.bool_)
         n_covered, n_uncovered = relabel(self.labels, old_cells, old_start, new_cells,
                                          new_start, covered, uncovered)
-        if handover:
+        if handover and self._batch is not None:
+            if n_covered.any() or n_uncovered.any():
+                self._batch.handover(new_cells, new_start, covered, old_cells, old_start,
+                                     uncovered, grid.u.reshape(-1), grid.h, grid.shape,
+                                     self._cell_volume)
+            grid.mark_cells(new_cells[covered], old_cells[uncovered])
+        elif handover:
             u_flat = grid.u.reshape(-1)
             for gi in np.flatnonzero(n_covered + n_uncovered):
                 a, b = new_start[gi], new_start[gi + 1]
@@ -381,6 +392,7 @@ class World:
     def invalidate_state(self):
         """Recompute the mechanics state at the next step (after an outside change)."""
         self._state_current = False
+        self._grid_finite_at = None
 
     def check(self):
         """The stop checks on the current state; one compiled pass each when it passes.
@@ -412,7 +424,12 @@ class World:
             if not overlap_free(stacked, self._node_start, self._all_triangles,
                                 self._triangle_start, lx, ly, lz, 1e-9):
                 return False
-        return self.grid is None or bool(all_finite(self.grid.u.reshape(-1)))
+        if self.grid is None:
+            return True
+        if getattr(self, "_grid_finite_at", None) == (self.step_count,
+                                                       self.grid.u_assignments):
+            return self._grid_finite  # the budget of the last step looked at this same u
+        return bool(all_finite(self.grid.u.reshape(-1)))
 
     def _check_detailed(self):
         for gi, s in enumerate(self.slots):
@@ -435,9 +452,14 @@ class World:
         The gel-side kernels run on one thread unless a gel is large
         (:mod:`gels.threads`); the grid step uses all threads only for a large grid.
         """
-        largest = max(g.mesh.n_elements for g in self.gels)
-        with threads_for(largest):
+        if getattr(self, "_threads_held", False):  # inside run(): its block holds them
             self._step()
+            return
+        with threads_for(self._largest_gel()):
+            self._step()
+
+    def _largest_gel(self):
+        return max(g.mesh.n_elements for g in self.gels)
 
     def _step(self):
         import time as _t
@@ -468,8 +490,13 @@ class World:
                 reaction_gels += s.gel.chemistry.last_reaction_change
         t2 = _t.perf_counter()
         if self.grid is not None:
-            with threads_for(int(np.prod(self.grid.shape)), PARALLEL_MIN_CELLS):
+            cells = int(np.prod(self.grid.shape))
+            if (cells >= PARALLEL_MIN_CELLS) == (self._largest_gel() >= PARALLEL_MIN_ELEMENTS):
+                # the grid wants the thread count the gels' block already set
                 self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+            else:
+                with threads_for(cells, PARALLEL_MIN_CELLS):
+                    self.grid.step(self.dt, step_index=self.step_count, time=self.time)
         t3 = _t.perf_counter()
         h = self.dt / self.n_sub
         for sub in range(self.n_sub):
@@ -500,7 +527,12 @@ class World:
     def _account(self, before, reaction_gels):
         b = self.budget
         gels_amount = self.amount_in_gels()
-        sol_amount = self.amount_in_solution()
+        if self.grid is not None:
+            # the next step's check of a finite u reads this pass's answer
+            sol_amount, self._grid_finite = self.grid.total_amount_and_finite()
+            self._grid_finite_at = (self.step_count + 1, self.grid.u_assignments)
+        else:
+            sol_amount = self.amount_in_solution()
         reaction_sol = self.grid.last_reaction_amount if self.grid is not None else 0.0
         wall = self.grid.last_wall_loss if self.grid is not None else 0.0
         lone_inflow = 0.0
@@ -528,14 +560,20 @@ class World:
         if recorder is not None and self.step_count == 0:
             self._ensure_geometry()
             recorder(self)
-        while self.step_count < n_end:
-            self.step()
-            if recorder is not None and self.step_count % rec_every == 0:
-                self._ensure_geometry()
-                recorder(self)
-            if every is not None and self.step_count % every[0] == 0 \
-                    and self.step_count < n_end:
-                every[1](self)
+        # one thread block for the whole run (setting the count per step costs microseconds)
+        with threads_for(self._largest_gel()):
+            self._threads_held = True
+            try:
+                while self.step_count < n_end:
+                    self.step()
+                    if recorder is not None and self.step_count % rec_every == 0:
+                        self._ensure_geometry()
+                        recorder(self)
+                    if every is not None and self.step_count % every[0] == 0 \
+                            and self.step_count < n_end:
+                        every[1](self)
+            finally:
+                self._threads_held = False
 
     def _ensure_geometry(self):
         for g in self.gels:

@@ -134,6 +134,7 @@ class SolutionGrid:
             raise ParameterError("u", f"array of shape {arr.shape}",
                                  f"a scalar or an array of shape {self.shape}")
         self._u[...] = arr
+        self.u_assignments = getattr(self, "u_assignments", 0) + 1  # for callers' caches
 
     @property
     def occupied(self) -> np.ndarray:
@@ -205,6 +206,12 @@ class SolutionGrid:
         """``sum u h^3`` over the active (solution) cells."""
         kernels.active_sum(self._u, self._active, self._partial_a)
         return float(self._partial_a.sum()) * self.cell_volume
+
+    def total_amount_and_finite(self) -> tuple[float, bool]:
+        """:meth:`total_amount` (bitwise the same) and whether every cell's u is finite,
+        in one pass."""
+        finite = kernels.active_sum_finite(self._u, self._active, self._partial_a)
+        return float(self._partial_a.sum()) * self.cell_volume, bool(finite)
 
     def max_abs_u(self) -> float:
         """``max |u|`` over the active cells."""

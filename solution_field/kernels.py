@@ -395,6 +395,32 @@ def active_sum(u, active, partial_sum):
 
 
 @njit(cache=True, parallel=True)
+def active_sum_finite(u, active, partial_sum):
+    """:func:`active_sum`, and whether every cell (active or not) is finite.
+
+    The sums are those of :func:`active_sum` bit for bit (same loop, same order); the
+    second pass adds ``u - u`` (0, or NaN for NaN and infinity) over all cells.  Returns
+    True when all are finite.
+    """
+    nx, ny, nz = u.shape
+    bad = 0.0
+    for i in prange(nx):
+        s = 0.0
+        for j in range(ny):
+            for k in range(nz):
+                if active[i, j, k] != 0:
+                    s += u[i, j, k]
+        partial_sum[i] = s
+        d = 0.0
+        for j in range(ny):
+            for k in range(nz):
+                x = u[i, j, k]
+                d += x - x
+        bad += d
+    return bad == 0.0
+
+
+@njit(cache=True, parallel=True)
 def active_absmax(u, active, partial_absmax):
     """``partial_absmax[i] = max |u|`` over the active cells of x slab ``i`` (0 if none)."""
     nx, ny, nz = u.shape

@@ -80,10 +80,15 @@ def _assert_bitwise(a, b):
 
 def test_batched_world_of_different_meshes_steps_bitwise_as_the_per_gel_world(monkeypatch):
     batched, per_gel = _world(True, monkeypatch), _world(False, monkeypatch)
+    handovers = []
+    python_handover = per_gel._handover
+    monkeypatch.setattr(per_gel, "_handover", lambda *args: (handovers.append(args[0]),
+                                                             python_handover(*args)))
     for _ in range(150):
         batched.step()
         per_gel.step()
     _assert_bitwise(_state(batched), _state(per_gel))
+    assert len(set(handovers)) == 3  # every gel covered or uncovered cells (the numpy form)
     # the gels' arrays are views into the stacks and stayed so
     b = batched._batch
     assert all(g.node_positions.base is b.node_positions for g in batched.gels)
@@ -115,3 +120,21 @@ def test_pickled_batched_world_continues_bitwise(monkeypatch):
         world.step()
         copy.step()
     _assert_bitwise(_state(world), _state(copy))
+
+
+def test_a_non_finite_grid_stops_the_next_step_whether_assigned_or_written_in_place(monkeypatch):
+    import pytest
+    from gels.errors import StabilityError
+    for how in ("assigned", "in_place"):
+        world = _world(True, monkeypatch)
+        for _ in range(3):
+            world.step()
+        u = world.grid.u.copy()
+        u[1, 1, 1] = np.nan
+        if how == "assigned":
+            world.grid.u = u
+        else:
+            world.grid.u[...] = u
+            world.invalidate_state()
+        with pytest.raises(StabilityError, match="non_finite"):
+            world.step()

@@ -111,3 +111,19 @@ def test_explicit_step_is_independent_of_thread_count():
     numba.set_num_threads(n_max)
     for u_new, r in results[1:]:
         assert np.array_equal(u_new, results[0][0]) and r == results[0][1]
+
+
+def test_active_sum_finite_is_active_sum_and_a_finiteness_check_of_every_cell():
+    from solution_field.kernels import active_sum, active_sum_finite
+    rng = np.random.default_rng(9)
+    u = rng.standard_normal((9, 7, 5))
+    active = (rng.uniform(size=u.shape) > 0.3).astype(np.uint8)
+    ref, out = np.zeros(9), np.zeros(9)
+    active_sum(u, active, ref)
+    assert active_sum_finite(u, active, out)
+    np.testing.assert_array_equal(out, ref)
+    for bad in (np.nan, np.inf, -np.inf):
+        v = u.copy()
+        v[3, 2, 1] = bad
+        active[3, 2, 1] = 0  # an occupied cell counts too, as in all_finite
+        assert not active_sum_finite(v, active, out)
