@@ -20,7 +20,7 @@ solid angles.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True)
@@ -188,6 +188,21 @@ def winding_number_reference(points, node_positions, triangles):
 
 
 @njit(cache=True)
+def _box_cells(node_positions, h, nx, ny, nz):
+    """Cells of the grid box around ``node_positions`` that :func:`cells_inside_surface`
+    may return (an upper bound of its count)."""
+    i0 = max(int(np.ceil(node_positions[:, 0].min() / h - 0.5)), 0)
+    i1 = min(int(np.floor(node_positions[:, 0].max() / h - 0.5)), nx - 1)
+    j0 = max(int(np.ceil(node_positions[:, 1].min() / h - 0.5)), 0)
+    j1 = min(int(np.floor(node_positions[:, 1].max() / h - 0.5)), ny - 1)
+    k0 = max(int(np.ceil(node_positions[:, 2].min() / h - 0.5)), 0)
+    k1 = min(int(np.floor(node_positions[:, 2].max() / h - 0.5)), nz - 1)
+    if i1 < i0 or j1 < j0 or k1 < k0:
+        return 0
+    return (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1)
+
+
+@njit(cache=True, parallel=True)
 def cells_inside_surfaces(positions, node_start, triangles, triangle_start, h, nx, ny, nz):
     """:func:`cells_inside_surface` for several gels in one call.
 
@@ -195,21 +210,26 @@ def cells_inside_surfaces(positions, node_start, triangles, triangle_start, h, n
     ``node_start[g]:node_start[g + 1]``), ``triangles`` their surfaces (rows
     ``triangle_start[g]:triangle_start[g + 1]``, each in its gel's own node numbering).
     Returns ``(cells, start)``: gel g's cells, in the order of the single-gel kernel,
-    are ``cells[start[g]:start[g + 1]]``.
+    are ``cells[start[g]:start[g + 1]]``.  The gels run in a parallel loop, each into
+    its own segment of a buffer (sized by its grid box), gathered in gel order after.
     """
     n_gels = node_start.shape[0] - 1
-    start = np.zeros(n_gels + 1, dtype=np.int64)
-    out = np.empty(1024, dtype=np.int64)
-    n = 0
+    seg = np.zeros(n_gels + 1, dtype=np.int64)
     for g in range(n_gels):
+        seg[g + 1] = seg[g] + _box_cells(positions[node_start[g]:node_start[g + 1]], h, nx,
+                                         ny, nz)
+    buffer = np.empty(seg[n_gels], dtype=np.int64)
+    count = np.zeros(n_gels, dtype=np.int64)
+    for g in prange(n_gels):
         mine = cells_inside_surface(positions[node_start[g]:node_start[g + 1]],
                                     triangles[triangle_start[g]:triangle_start[g + 1]],
                                     h, nx, ny, nz)
-        if n + mine.shape[0] > out.shape[0]:
-            grown = np.empty(2 * (n + mine.shape[0]), dtype=np.int64)
-            grown[:n] = out[:n]
-            out = grown
-        out[n:n + mine.shape[0]] = mine
-        n += mine.shape[0]
-        start[g + 1] = n
-    return out[:n].copy(), start
+        buffer[seg[g]:seg[g] + mine.shape[0]] = mine
+        count[g] = mine.shape[0]
+    start = np.zeros(n_gels + 1, dtype=np.int64)
+    for g in range(n_gels):
+        start[g + 1] = start[g] + count[g]
+    out = np.empty(start[n_gels], dtype=np.int64)
+    for g in range(n_gels):
+        out[start[g]:start[g + 1]] = buffer[seg[g]:seg[g] + count[g]]
+    return out, start

@@ -36,7 +36,9 @@ only a failing state runs the Python checks that build the error.
 from __future__ import annotations
 
 import math
+import time as _time
 
+import numba
 import numpy as np
 
 from chemotaxis.batch import GelBatch, batchable
@@ -49,7 +51,8 @@ from gels.checks import check_mechanics, mechanical_dt_limit
 from gels.errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.surface import PrescribedSurface
-from gels.threads import PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, threads_for
+from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
+                          outer_threads, threads_for)
 
 
 class _GelSlot:
@@ -86,10 +89,13 @@ class World:
     mechanics_substeps : int >= 1 or "auto"
     safety : fraction of the mechanical limit used by "auto" sub-cycling
     check_every, limit_every : cadence of the checks and of the limit estimates
+    adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
+        numba's threads now and then and use the faster (:class:`gels.threads.ThreadChooser`;
+        results do not depend on it); false keeps small gels on one thread
     """
 
     def __init__(self, gels, grid=None, contact=None, dt=0.02, mechanics_substeps="auto",
-                 safety=0.5, check_every=1, limit_every=500):
+                 safety=0.5, check_every=1, limit_every=500, adaptive_threads=True):
         if not gels:
             raise ParameterError("gels", gels, "at least one gel")
         self.gels = list(gels)
@@ -107,6 +113,7 @@ class World:
         self.safety = float(safety)
         self.check_every = int(check_every)
         self.limit_every = int(limit_every)
+        self.adaptive_threads = bool(adaptive_threads)
         self.slots = [_GelSlot(g) for g in self.gels]
         counts = [g.mesh.n_nodes for g in self.gels]
         self._node_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
@@ -563,9 +570,21 @@ class World:
         # one thread block for the whole run (setting the count per step costs microseconds)
         with threads_for(self._largest_gel()):
             self._threads_held = True
+            chooser = self._thread_chooser()
+            current = numba.get_num_threads()
             try:
                 while self.step_count < n_end:
-                    self.step()
+                    if chooser is None:
+                        self.step()
+                    else:
+                        n = chooser.threads()
+                        if n != current:
+                            numba.set_num_threads(n)
+                            current = n
+                        plain = self.step_count % self.limit_every != 0  # no limit estimate
+                        t = _time.perf_counter()
+                        self.step()
+                        chooser.record(_time.perf_counter() - t, plain)
                     if recorder is not None and self.step_count % rec_every == 0:
                         self._ensure_geometry()
                         recorder(self)
@@ -574,6 +593,18 @@ class World:
                         every[1](self)
             finally:
                 self._threads_held = False
+
+    def _thread_chooser(self):
+        """A :class:`gels.threads.ThreadChooser` for a batched world whose gels got one
+        thread while the user has more (inside :meth:`run`'s block), else None."""
+        most = outer_threads()
+        if not self.adaptive_threads or self._batch is None or most <= 1 \
+                or numba.get_num_threads() != 1:
+            return None
+        chooser = getattr(self, "_chooser", None)
+        if chooser is None or chooser.most != most:
+            chooser = self._chooser = ThreadChooser(most)
+        return chooser
 
     def _ensure_geometry(self):
         for g in self.gels:

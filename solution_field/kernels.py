@@ -398,24 +398,22 @@ def active_sum(u, active, partial_sum):
 def active_sum_finite(u, active, partial_sum):
     """:func:`active_sum`, and whether every cell (active or not) is finite.
 
-    The sums are those of :func:`active_sum` bit for bit (same loop, same order); the
-    second pass adds ``u - u`` (0, or NaN for NaN and infinity) over all cells.  Returns
-    True when all are finite.
+    The sums are those of :func:`active_sum` bit for bit (same order); the same loop
+    adds ``u - u`` (0, or NaN for NaN and infinity) over all cells.  Returns True when
+    all are finite (the sum of zeros and NaNs does not depend on the thread count).
     """
     nx, ny, nz = u.shape
     bad = 0.0
     for i in prange(nx):
         s = 0.0
-        for j in range(ny):
-            for k in range(nz):
-                if active[i, j, k] != 0:
-                    s += u[i, j, k]
-        partial_sum[i] = s
         d = 0.0
         for j in range(ny):
             for k in range(nz):
                 x = u[i, j, k]
+                if active[i, j, k] != 0:
+                    s += x
                 d += x - x
+        partial_sum[i] = s
         bad += d
     return bad == 0.0
 

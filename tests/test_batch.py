@@ -138,3 +138,49 @@ def test_a_non_finite_grid_stops_the_next_step_whether_assigned_or_written_in_pl
             world.invalidate_state()
         with pytest.raises(StabilityError, match="non_finite"):
             world.step()
+
+
+def test_batched_world_is_bitwise_the_same_on_one_and_on_all_threads(monkeypatch):
+    import numba
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    one, most = _world(True, monkeypatch), _world(True, monkeypatch)
+    monkeypatch.setattr(most, "_largest_gel", lambda: 10**9)  # gels' kernels on all threads
+    for _ in range(60):
+        one.step()
+        most.step()
+    _assert_bitwise(_state(one), _state(most))
+    # run() with the thread chooser (it probes both counts) against one thread throughout
+    fixed = _world(True, monkeypatch)
+    fixed.adaptive_threads = False
+    adaptive = _world(True, monkeypatch)
+    fixed.run(1.6)
+    adaptive.run(1.6)
+    _assert_bitwise(_state(fixed), _state(adaptive))
+
+
+def test_thread_chooser_takes_the_faster_count_and_probes_less_while_one_thread_wins():
+    from gels.threads import ThreadChooser
+
+    def drive(chooser, times, steps):
+        used = []
+        for _ in range(steps):
+            n = chooser.threads()
+            used.append(n)
+            chooser.record(times[n])
+        return used
+
+    fast = ThreadChooser(2, probe=4, period=40, window=5)
+    used = drive(fast, {1: 1.0, 2: 0.5}, 40)
+    assert used[:4] == [1] * 4 and used[4:8] == [2] * 4 and set(used[8:]) == {2}
+    slow = ThreadChooser(2, probe=4, period=40, max_period=160, window=5)
+    used = drive(slow, {1: 1.0, 2: 2.0}, 40 + 80 + 160 + 160)
+    assert used.count(2) == 4 * 4  # one probe per period, periods 40, 80, 160, 160
+    assert slow.period == 160
+    # a machine that becomes busy: the next window on two threads switches to one
+    turning = ThreadChooser(2, probe=4, period=400, window=5)
+    drive(turning, {1: 1.0, 2: 0.5}, 20)
+    assert turning.choice == 2
+    drive(turning, {1: 1.0, 2: 3.0}, 5)
+    assert turning.threads() == 1
+    single = ThreadChooser(1)
+    assert drive(single, {1: 1.0}, 10) == [1] * 10
