@@ -5,8 +5,11 @@ microseconds on an idle machine, and hundreds when another process holds the oth
 core (measured: 400 us against 1.7 us on one thread for a 216-element kernel while
 the second core was busy).  Small gels, small grids and many small gels in a world
 therefore run their kernels on one thread; only work above the thresholds below
-uses all of numba's threads.  The kernels give bitwise the same results on any
-number of threads (tested), so this changes speed only.
+uses all of numba's threads.  A world's run, whose gels go through one batched
+kernel call per part (:mod:`chemotaxis.batch`), instead lets a :class:`ThreadChooser`
+time its steps on one thread and on all threads and keep the faster: two threads pay
+on an idle machine, one thread when the other core is busy.  The kernels give bitwise
+the same results on any number of threads (tested), so this changes speed only.
 """
 
 from __future__ import annotations
