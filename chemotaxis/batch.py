@@ -527,6 +527,50 @@ class GelBatch:
         for g in self.gels:
             g.geometry_current = True
 
+    def mechanical_rates(self, with_extra, iterations=60, seed=0):
+        """:func:`gels.checks.mechanical_rate` of every gel, the power iterations in
+        lockstep with one batched velocity per evaluation (bitwise the per-gel rates:
+        each gel's vectors see the same operations; a gel whose iteration stopped is
+        evaluated at its own positions and ignored).  Leaves the velocities of the
+        current positions computed, as the per-gel form does."""
+        from gels.checks import start_vector
+        gels = self.gels
+        ns = self.node_start
+        pos0 = self.node_positions.copy()
+        vecs = [start_vector(g, seed) for g in gels]
+        rates = [0.0] * len(gels)
+        active = [True] * len(gels)
+        h = 1e-6
+        try:
+            for _ in range(iterations):
+                if not any(active):
+                    break
+                for sign in (1.0, -1.0):
+                    for i, g in enumerate(gels):
+                        a, b = ns[i], ns[i + 1]
+                        self.node_positions[a:b] = (pos0[a:b] + h * vecs[i] if sign > 0
+                                                    else pos0[a:b] - h * vecs[i]) \
+                            if active[i] else pos0[a:b]
+                    self.velocity(with_extra)
+                    if sign > 0:
+                        vp = self.node_velocity.copy()
+                vm = self.node_velocity
+                for i in range(len(gels)):
+                    if not active[i]:
+                        continue
+                    a, b = ns[i], ns[i + 1]
+                    jv = (vp[a:b] - vm[a:b]) / (2.0 * h)
+                    norm = np.linalg.norm(jv)
+                    if norm == 0.0:
+                        active[i] = False
+                        continue
+                    rates[i] = norm
+                    vecs[i] = jv / norm
+        finally:
+            self.node_positions[...] = pos0
+            self.velocity(with_extra)
+        return [float(r) for r in rates]
+
     def move(self, h):
         """``r += h v`` for every gel (:meth:`gels.Gel.move_nodes`)."""
         self.node_positions += h * self.node_velocity

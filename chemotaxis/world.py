@@ -322,8 +322,12 @@ class World:
     # -- limits --------------------------------------------------------------------------------
     def refresh_limits(self):
         limits = {}
-        mech = min(mechanical_dt_limit(s.gel, s.extra_force if self.contact else None)
-                   for s in self.slots)
+        if self._batch is not None:
+            rates = self._batch.mechanical_rates(self.contact is not None)
+            mech = min(np.inf if r == 0.0 else 2.0 / r for r in rates)
+        else:
+            mech = min(mechanical_dt_limit(s.gel, s.extra_force if self.contact else None)
+                       for s in self.slots)
         limits["mechanics"] = mech
         contact_rate = 0.0
         if self.contact is not None and self._near_contact():

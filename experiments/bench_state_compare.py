@@ -44,9 +44,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--write")
     ap.add_argument("--check")
+    ap.add_argument("--t-end", type=float, nargs=2, metavar=("FOUR_SQUARE", "SIXTEEN"),
+                    help="other run lengths (12 T0 of four-square crosses a limit refresh)")
     args = ap.parse_args(argv)
     ok = True
-    for name, t_end in CASES:
+    cases = CASES if args.t_end is None else tuple(zip((c[0] for c in CASES), args.t_end))
+    for name, t_end in cases:
         state = end_state(name, t_end)
         if args.write:
             Path(args.write).mkdir(parents=True, exist_ok=True)

@@ -55,10 +55,9 @@ def _velocity_at(gel, positions, extra_force):
     return v
 
 
-def mechanical_rate(gel, extra_force=None, iterations=60, seed=0) -> float:
-    """Estimate of ``lambda_max`` of the Jacobian of ``r -> dr/dt`` (1/time)."""
-    original = gel.node_positions  # restored as the same array (a world may hold a view)
-    pos0 = original.copy()
+def start_vector(gel, seed=0):
+    """Unit start vector of the power iteration: the lattice checkerboard (the stiffest
+    spring mode) plus seeded noise, zero where the floor holds the nodes."""
     lat = gel.mesh.reference_positions.astype(np.int64).sum(axis=1)
     rng = np.random.default_rng(seed)
     vec = np.repeat(np.where(lat % 2 == 0, 1.0, -1.0)[:, None], 3, axis=1)
@@ -68,6 +67,14 @@ def mechanical_rate(gel, extra_force=None, iterations=60, seed=0) -> float:
     elif gel.fix_floor:
         vec[gel.mesh.bottom_nodes, 2] = 0.0
     vec /= np.linalg.norm(vec)
+    return vec
+
+
+def mechanical_rate(gel, extra_force=None, iterations=60, seed=0) -> float:
+    """Estimate of ``lambda_max`` of the Jacobian of ``r -> dr/dt`` (1/time)."""
+    original = gel.node_positions  # restored as the same array (a world may hold a view)
+    pos0 = original.copy()
+    vec = start_vector(gel, seed)
     rate = 0.0
     h = 1e-6
     try:

@@ -184,3 +184,18 @@ def test_thread_chooser_takes_the_faster_count_and_probes_less_while_one_thread_
     assert turning.threads() == 1
     single = ThreadChooser(1)
     assert drive(single, {1: 1.0}, 10) == [1] * 10
+
+
+def test_batched_power_iteration_gives_each_gels_mechanical_rate_bitwise(monkeypatch):
+    from gels.checks import mechanical_rate
+    world = _world(True, monkeypatch)
+    for _ in range(20):
+        world.step()
+    before = _state(world)
+    per_gel = [mechanical_rate(s.gel, s.extra_force) for s in world.slots]
+    after_per_gel = _state(world)
+    batched = world._batch.mechanical_rates(True)
+    assert batched == per_gel
+    assert all(r > 0.0 for r in batched)
+    _assert_bitwise(_state(world), after_per_gel)  # both leave the current state computed
+    _assert_bitwise(after_per_gel, before)
