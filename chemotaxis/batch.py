@@ -423,6 +423,10 @@ class GelBatch:
         self.reaction_change = np.zeros(n)
         self.fallback = np.zeros(n, dtype=np.int64)
         self.exchange_cells = sum(s.cells.size for s in self.slots)
+        self.triangles = stacked([s.triangles for s in self.slots])
+        self.triangle_start = _offsets([s.triangles.shape[0] for s in self.slots])
+        self.surface_nodes = stacked([s.surface_nodes for s in self.slots])
+        self.surface_node_start = _offsets([s.surface_nodes.size for s in self.slots])
         self._stack()
 
     # the arrays stacked: (owner getter, attribute, which start array)

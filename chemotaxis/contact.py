@@ -578,6 +578,25 @@ class Contact:
         return 2.0 / self.rate(max_mobility)
 
     # -- forces --------------------------------------------------------------
+    def forces_stacked(self, positions, node_start, triangles, triangle_start, surface,
+                       surface_start, out) -> int:
+        """:meth:`forces` on stacked arrays (:func:`stacked_contact_forces`), the same
+        forces bit for bit and the same ``last_*`` attributes, without the Python loops."""
+        stats = self._stats
+        n_gel, close_work = stacked_contact_forces(
+            positions, node_start, triangles, triangle_start, surface, surface_start,
+            float(self.cutoff), float(self.stiffness), self.walls, self.ceiling, self._lo,
+            self._hi, out, stats)
+        if node_start.shape[0] - 1 < 2 and not (self.walls or self.ceiling):
+            self.last_gel_pairs = self.last_wall_contacts = self.last_close_work = 0
+            self.last_energy = 0.0
+            return 0
+        self.last_gel_pairs = int(n_gel)
+        self.last_close_work = int(close_work)
+        self.last_wall_contacts = int(stats[0]) - int(n_gel)
+        self.last_energy = float(stats[1])
+        return int(stats[0])
+
     def forces(self, gel_positions, gel_triangles, gel_surface_nodes, out) -> int:
         """Fill ``out[g]`` (nn_g, 3) with the contact force on every node of gel g.
 
@@ -650,6 +669,75 @@ class Contact:
         self.last_wall_contacts = int(stats[0]) - n_gel
         self.last_energy = float(stats[1])
         return int(stats[0])
+
+
+@njit(cache=True)
+def stacked_contact_forces(positions, node_start, triangles, triangle_start, surface,
+                           surface_start, cutoff, stiffness, walls, ceiling, lo, hi, out,
+                           stats):
+    """:meth:`Contact.forces` on stacked arrays, in one call (bitwise the same forces).
+
+    Gel g's nodes are rows ``node_start[g]:node_start[g+1]`` of ``positions`` and ``out``,
+    its triangles and surface nodes (in its own numbering) rows of ``triangles`` and
+    ``surface`` from ``triangle_start[g]`` and ``surface_start[g]``.  The same pair order,
+    box tests and kernels as the Python form; ``stats`` (2,) as there.  Returns
+    ``(gel contacts, close work)``.
+    """
+    n_gels = node_start.shape[0] - 1
+    out[...] = 0.0
+    stats[0] = 0.0
+    stats[1] = 0.0
+    rc = cutoff
+    boxes = np.empty((n_gels, 6))
+    for g in range(n_gels):
+        _bounding_box(positions[node_start[g]:node_start[g + 1]], boxes[g])
+    tri_boxes = np.empty((triangles.shape[0], 6))
+    have_box = np.zeros(n_gels, dtype=np.bool_)
+    close_work = 0
+    for a in range(n_gels):
+        for b in range(a + 1, n_gels):
+            if (boxes[a, 0] > boxes[b, 3] + rc or boxes[a, 1] > boxes[b, 4] + rc
+                    or boxes[a, 2] > boxes[b, 5] + rc or boxes[b, 0] > boxes[a, 3] + rc
+                    or boxes[b, 1] > boxes[a, 4] + rc or boxes[b, 2] > boxes[a, 5] + rc):
+                continue
+            pa = positions[node_start[a]:node_start[a + 1]]
+            pb = positions[node_start[b]:node_start[b + 1]]
+            ta = triangles[triangle_start[a]:triangle_start[a + 1]]
+            tb = triangles[triangle_start[b]:triangle_start[b + 1]]
+            sa = surface[surface_start[a]:surface_start[a + 1]]
+            sb = surface[surface_start[b]:surface_start[b + 1]]
+            close_work += sa.shape[0] + tb.shape[0] + sb.shape[0] + ta.shape[0]
+            if not have_box[b]:
+                _triangle_boxes(pb, tb, tri_boxes[triangle_start[b]:triangle_start[b + 1]])
+                have_box[b] = True
+            if not have_box[a]:
+                _triangle_boxes(pa, ta, tri_boxes[triangle_start[a]:triangle_start[a + 1]])
+                have_box[a] = True
+            oa = out[node_start[a]:node_start[a + 1]]
+            ob = out[node_start[b]:node_start[b + 1]]
+            _points_against_surface(pa, sa, pb, tb, boxes[b],
+                                    tri_boxes[triangle_start[b]:triangle_start[b + 1]], rc,
+                                    stiffness, oa, ob, stats)
+            _points_against_surface(pb, sb, pa, ta, boxes[a],
+                                    tri_boxes[triangle_start[a]:triangle_start[a + 1]], rc,
+                                    stiffness, ob, oa, stats)
+    n_gel = int(stats[0])
+    if walls or ceiling:
+        lx = hi[0]
+        ly = hi[1]
+        lz = hi[2]
+        near = np.zeros(5, dtype=np.bool_)
+        for g in range(n_gels):
+            near[0] = walls and boxes[g, 0] < rc
+            near[1] = walls and lx - boxes[g, 3] < rc
+            near[2] = walls and boxes[g, 1] < rc
+            near[3] = walls and ly - boxes[g, 4] < rc
+            near[4] = ceiling and lz - boxes[g, 5] < rc
+            if near[0] or near[1] or near[2] or near[3] or near[4]:
+                _wall_forces(positions[node_start[g]:node_start[g + 1]],
+                             surface[surface_start[g]:surface_start[g + 1]], lo, hi, near, rc,
+                             stiffness, out[node_start[g]:node_start[g + 1]], stats)
+    return n_gel, close_work
 
 
 def check_no_overlap(gel_positions, gel_triangles, box, step=None, time=None,

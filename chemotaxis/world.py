@@ -384,7 +384,13 @@ class World:
     def _mechanics_state(self):
         import time as _t
         t0 = _t.perf_counter()
-        if self.contact is not None:
+        if self.contact is not None and self._batch is not None:
+            b = self._batch
+            self.contact.forces_stacked(b.node_positions, b.node_start, b.triangles,
+                                        b.triangle_start, b.surface_nodes,
+                                        b.surface_node_start, b.extra_force)
+            self.work["contact_items"] = self.contact.last_close_work
+        elif self.contact is not None:
             self.contact.forces([s.gel.node_positions for s in self.slots],
                                 [s.triangles for s in self.slots],
                                 [s.surface_nodes for s in self.slots],

@@ -199,3 +199,24 @@ def test_batched_power_iteration_gives_each_gels_mechanical_rate_bitwise(monkeyp
     assert all(r > 0.0 for r in batched)
     _assert_bitwise(_state(world), after_per_gel)  # both leave the current state computed
     _assert_bitwise(after_per_gel, before)
+
+
+def test_stacked_contact_forces_are_the_per_gel_forces_bitwise(monkeypatch):
+    world = _world(True, monkeypatch)
+    for _ in range(10):
+        world.step()
+    b, c = world._batch, world.contact
+    # press gel 1 against gel 0 and gel 2 against the wall x = 26
+    world.gels[1].node_positions[:, 0] -= 0.25
+    gap = BOX[0] - world.gels[2].node_positions[:, 0].max()
+    world.gels[2].node_positions[:, 0] += gap - 0.05
+    lists = [np.zeros_like(g.node_positions) for g in world.gels]
+    n_list = c.forces([g.node_positions for g in world.gels], [s.triangles for s in world.slots],
+                      [s.surface_nodes for s in world.slots], lists)
+    attrs = (c.last_gel_pairs, c.last_close_work, c.last_wall_contacts, c.last_energy)
+    n_stacked = c.forces_stacked(b.node_positions, b.node_start, b.triangles, b.triangle_start,
+                                 b.surface_nodes, b.surface_node_start, b.extra_force)
+    assert n_stacked == n_list and attrs == (c.last_gel_pairs, c.last_close_work,
+                                             c.last_wall_contacts, c.last_energy)
+    assert c.last_gel_pairs > 0 and c.last_wall_contacts > 0
+    np.testing.assert_array_equal(b.extra_force, np.concatenate(lists))
