@@ -10,17 +10,23 @@ the recorder and the checks still work on them), while the world calls one kerne
 per part for all gels: :func:`batch_velocity` (geometry, pressure, F1 + F2 +
 contact, mobility and the floor), :func:`batch_exchange` (probes, fluxes, spread to
 the grid), :func:`batch_chemistry` (transport and reaction with the budget terms),
-:func:`batch_state_ok` and :func:`gel_amounts`.
+:func:`batch_handover`, :func:`batch_state_ok`, :func:`gel_amounts`, and the power
+iterations of the mechanical limits in lockstep (:meth:`GelBatch.mechanical_rates`).
 
-Each batch kernel loops over the gels and, within a gel, runs the per-element (or
-per-node, per-face) code of the single-gel kernels (:func:`gels.mechanics.element_one`,
-:func:`gels.mechanics.gather_one`, :func:`gels.transport._transport_one`,
-:func:`chemotaxis.exchange.gel_exchange`, the reaction of
-:func:`gels.bz_reaction.reaction_on_amounts`) on slices of the stacks, so results are
-bitwise those of the per-gel calls (tested).  The sums of U that the budget takes
+The topology is renumbered once into the stacks (element nodes, incidence, face
+neighbours, surface rows point into the stacked arrays).  Each batch kernel loops over
+the gels and, within a gel, runs the per-element (or per-node, per-face) code of the
+single-gel kernels (:func:`gels.mechanics.element_one`, :func:`gels.mechanics.gather_one`,
+:func:`gels.transport._transport_one`, :func:`chemotaxis.exchange.probe_stencils` and
+:func:`chemotaxis.exchange.solution_fluxes`, the reaction of
+:func:`gels.bz_reaction.reaction_on_amounts`), so results are bitwise those of the
+per-gel calls (tested).  The sums of U that the budget takes
 are :func:`numpy_sum`, numpy's pairwise summation order, so they equal ``U.sum()``
-bitwise (tested against numpy).  All run on one thread: a world's gels are small,
-and a parallel launch per call costs more than it saves on a shared 2-core machine.
+bitwise (tested against numpy).  The kernels with a loop over gels run it in parallel
+(``prange``; each gel's arrays are written by one thread only, the integer counts are
+exact, the spread to the grid is serial), so they give the same bits on any thread
+count (tested); :meth:`World.run` picks one or all threads by timing
+(:class:`gels.threads.ThreadChooser`).
 
 Only worlds whose gels all have the plain BZ chemistry and no filaments are batched
 (others take the per-gel path); the chemistry batch also needs a solution grid and
