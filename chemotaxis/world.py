@@ -24,7 +24,11 @@ Step 1 of the next step is computed at the end of this one, right after the move
 (positions and the catalyst are final then, so it is the same state), and serves the
 hand-over of step 6 too: the gels are measured once per step.  Code that changes
 what the mechanics reads between steps (node positions, W, gel parameters such as a
-temperature) must call :meth:`World.invalidate_state` before the next step.
+temperature) must call :meth:`World.invalidate_state` before the next step; so must code
+that writes into the grid's u in place (the budget's pass over u at the end of a step
+also answers the next step's check for a finite u; assigning ``grid.u = ...`` is seen).
+The gels' arrays are views into the stacks of :mod:`chemotaxis.batch` when all gels
+are plain BZ gels without filaments: one compiled call per part serves all gels.
 The checks of step 2 are compiled yes/no passes (:mod:`chemotaxis.state_checks`);
 only a failing state runs the Python checks that build the error.
 """
@@ -32,9 +36,12 @@ only a failing state runs the Python checks that build the error.
 from __future__ import annotations
 
 import math
+import time as _time
 
+import numba
 import numpy as np
 
+from chemotaxis.batch import GelBatch, batchable
 from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, gel_exchange,
                                  spread_to_grid)
 from chemotaxis.labels import relabel
@@ -44,7 +51,8 @@ from gels.checks import check_mechanics, mechanical_dt_limit
 from gels.errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.surface import PrescribedSurface
-from gels.threads import PARALLEL_MIN_CELLS, threads_for
+from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
+                          outer_threads, threads_for)
 
 
 class _GelSlot:
@@ -81,10 +89,13 @@ class World:
     mechanics_substeps : int >= 1 or "auto"
     safety : fraction of the mechanical limit used by "auto" sub-cycling
     check_every, limit_every : cadence of the checks and of the limit estimates
+    adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
+        numba's threads now and then and use the faster (:class:`gels.threads.ThreadChooser`;
+        results do not depend on it); false keeps small gels on one thread
     """
 
     def __init__(self, gels, grid=None, contact=None, dt=0.02, mechanics_substeps="auto",
-                 safety=0.5, check_every=1, limit_every=500):
+                 safety=0.5, check_every=1, limit_every=500, adaptive_threads=True):
         if not gels:
             raise ParameterError("gels", gels, "at least one gel")
         self.gels = list(gels)
@@ -102,6 +113,7 @@ class World:
         self.safety = float(safety)
         self.check_every = int(check_every)
         self.limit_every = int(limit_every)
+        self.adaptive_threads = bool(adaptive_threads)
         self.slots = [_GelSlot(g) for g in self.gels]
         counts = [g.mesh.n_nodes for g in self.gels]
         self._node_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
@@ -124,6 +136,8 @@ class World:
             self.labels = -np.ones(int(np.prod(grid.shape)), dtype=np.int64)
             self._cell_volume = grid.h ** 3
             self._check_grid_holds_gels()
+        self._batch = self._make_batch()
+        if grid is not None:
             self.update_occupancy(handover=False)
         self.step_count = 0
         self.time = 0.0
@@ -136,8 +150,27 @@ class World:
                        "residual": 0.0, "max_step_residual": 0.0}
         self.timers = {"gels": 0.0, "solution": 0.0, "exchange": 0.0, "contact": 0.0}
 
+    def _make_batch(self):
+        """All gels in one kernel call per part (:mod:`chemotaxis.batch`), when they allow it."""
+        if not batchable(self.gels):
+            return None
+        return GelBatch(self.slots, self.grid is not None,
+                        all(g.chemistry.light is None for g in self.gels))
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_batch"] = None  # views do not survive pickling: rebuilt from the gels' arrays
+        state["_threads_held"] = False  # a checkpoint is written inside run()
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._batch = self._make_batch()
+
     # -- amounts ---------------------------------------------------------------------
     def amount_in_gels(self) -> float:
+        if getattr(self, "_batch", None) is not None:
+            return self._batch.amount_in_gels()
         return float(sum(g.chemistry.U.sum() for g in self.gels))
 
     def amount_in_solution(self) -> float:
@@ -166,7 +199,7 @@ class World:
         """
         grid = self.grid
         nx, ny, nz = grid.shape
-        stacked = np.concatenate([g.node_positions for g in self.gels])
+        stacked = self._stacked_positions()
         new_cells, new_start = cells_inside_surfaces(stacked, self._node_start,
                                                      self._all_triangles, self._triangle_start,
                                                      grid.h, nx, ny, nz)
@@ -181,7 +214,13 @@ class World:
         uncovered = np.empty(old_cells.size, dtype=np.bool_)
         n_covered, n_uncovered = relabel(self.labels, old_cells, old_start, new_cells,
                                          new_start, covered, uncovered)
-        if handover:
+        if handover and self._batch is not None:
+            if n_covered.any() or n_uncovered.any():
+                self._batch.handover(new_cells, new_start, covered, old_cells, old_start,
+                                     uncovered, grid.u.reshape(-1), grid.h, grid.shape,
+                                     self._cell_volume)
+            grid.mark_cells(new_cells[covered], old_cells[uncovered])
+        elif handover:
             u_flat = grid.u.reshape(-1)
             for gi in np.flatnonzero(n_covered + n_uncovered):
                 a, b = new_start[gi], new_start[gi + 1]
@@ -195,6 +234,11 @@ class World:
         self.work["occupancy_cells"] = new_cells.size + old_cells.size
         for gi, s in enumerate(self.slots):
             s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
+
+    def _stacked_positions(self):
+        if self._batch is not None:
+            return self._batch.node_positions
+        return np.concatenate([g.node_positions for g in self.gels])
 
     def _cell_centres(self, flat):
         ny, nz = self.grid.shape[1], self.grid.shape[2]
@@ -225,6 +269,16 @@ class World:
         grid = self.grid
         nx, ny, nz = grid.shape
         u_flat = grid.u.reshape(-1)
+        batch = self._batch
+        n_direct = None if batch is None else batch.exchange(
+            self.labels, grid.h, grid.shape, u_flat, self.dt, 1.0 / self._cell_volume)
+        if n_direct is not None:
+            # every gel's probes and fluxes, then every gel's spread to the grid; the direct
+            # exchange touches neither the grid nor the fluxes, so it may come after them
+            if n_direct:
+                self._direct_exchange()
+            self.work["exchange_cells"] = batch.exchange_cells
+            return
         n_direct = 0
         for gi, s in enumerate(self.slots):
             g = s.gel
@@ -268,8 +322,12 @@ class World:
     # -- limits --------------------------------------------------------------------------------
     def refresh_limits(self):
         limits = {}
-        mech = min(mechanical_dt_limit(s.gel, s.extra_force if self.contact else None)
-                   for s in self.slots)
+        if self._batch is not None:
+            rates = self._batch.mechanical_rates(self.contact is not None)
+            mech = min(np.inf if r == 0.0 else 2.0 / r for r in rates)
+        else:
+            mech = min(mechanical_dt_limit(s.gel, s.extra_force if self.contact else None)
+                       for s in self.slots)
         limits["mechanics"] = mech
         contact_rate = 0.0
         if self.contact is not None and self._near_contact():
@@ -326,15 +384,24 @@ class World:
     def _mechanics_state(self):
         import time as _t
         t0 = _t.perf_counter()
-        if self.contact is not None:
+        if self.contact is not None and self._batch is not None:
+            b = self._batch
+            self.contact.forces_stacked(b.node_positions, b.node_start, b.triangles,
+                                        b.triangle_start, b.surface_nodes,
+                                        b.surface_node_start, b.extra_force)
+            self.work["contact_items"] = self.contact.last_close_work
+        elif self.contact is not None:
             self.contact.forces([s.gel.node_positions for s in self.slots],
                                 [s.triangles for s in self.slots],
                                 [s.surface_nodes for s in self.slots],
                                 [s.extra_force for s in self.slots])
             self.work["contact_items"] = self.contact.last_close_work
         t1 = _t.perf_counter()
-        for s in self.slots:
-            s.gel.compute_velocity(s.extra_force if self.contact is not None else None)
+        if self._batch is not None:
+            self._batch.velocity(self.contact is not None)
+        else:
+            for s in self.slots:
+                s.gel.compute_velocity(s.extra_force if self.contact is not None else None)
         t2 = _t.perf_counter()
         self.timers["contact"] += t1 - t0
         self.timers["gels"] += t2 - t1
@@ -342,6 +409,7 @@ class World:
     def invalidate_state(self):
         """Recompute the mechanics state at the next step (after an outside change)."""
         self._state_current = False
+        self._grid_finite_at = None
 
     def check(self):
         """The stop checks on the current state; one compiled pass each when it passes.
@@ -353,7 +421,13 @@ class World:
             self._check_detailed()
 
     def _state_passes(self):
-        for s in self.slots:
+        if self._batch is not None:
+            for g in self.gels:
+                if not g.geometry_current:
+                    g.update_geometry()
+            if not self._batch.state_ok():
+                return False
+        for s in (self.slots if self._batch is None else ()):
             g = s.gel
             g.ensure_geometry()
             if not mechanics_ok(g.node_positions, g.element_min_jacobian, g.element_phi):
@@ -363,11 +437,16 @@ class World:
                 return False
         if self.contact is not None:
             lx, ly, lz = (float(x) for x in self.contact.box)
-            stacked = np.concatenate([g.node_positions for g in self.gels])
+            stacked = self._stacked_positions()
             if not overlap_free(stacked, self._node_start, self._all_triangles,
                                 self._triangle_start, lx, ly, lz, 1e-9):
                 return False
-        return self.grid is None or bool(all_finite(self.grid.u.reshape(-1)))
+        if self.grid is None:
+            return True
+        if getattr(self, "_grid_finite_at", None) == (self.step_count,
+                                                       self.grid.u_assignments):
+            return self._grid_finite  # the budget of the last step looked at this same u
+        return bool(all_finite(self.grid.u.reshape(-1)))
 
     def _check_detailed(self):
         for gi, s in enumerate(self.slots):
@@ -390,14 +469,24 @@ class World:
         The gel-side kernels run on one thread unless a gel is large
         (:mod:`gels.threads`); the grid step uses all threads only for a large grid.
         """
-        largest = max(g.mesh.n_elements for g in self.gels)
-        with threads_for(largest):
+        if getattr(self, "_threads_held", False):  # inside run(): its block holds them
             self._step()
+            return
+        with threads_for(self._largest_gel()):
+            self._step()
+
+    def _largest_gel(self):
+        return max(g.mesh.n_elements for g in self.gels)
 
     def _step(self):
         import time as _t
         # the state at the current nodes: left by the last step (it moved the nodes and
         # computed it for the occupancy update), or computed here on the first step
+        if self._batch is not None:
+            if self._state_current:
+                self._batch.sync()  # arrays or parameter sets replaced from outside
+            else:
+                self._batch.revalidate()  # and the flags, after invalidate_state
         if not getattr(self, "_state_current", False):
             self._mechanics_state()
         if self.step_count % self.limit_every == 0:
@@ -409,21 +498,32 @@ class World:
         if self.grid is not None:
             self.exchange()
         t1 = _t.perf_counter()
-        reaction_gels = 0.0
-        for s in self.slots:
-            s.gel.chemistry.step(s.gel, self.dt, self.time, step=self.step_count)
-            reaction_gels += s.gel.chemistry.last_reaction_change
+        if self._batch is not None and self._batch.with_chemistry:
+            reaction_gels = self._batch.chemistry(self.dt)
+        else:
+            reaction_gels = 0.0
+            for s in self.slots:
+                s.gel.chemistry.step(s.gel, self.dt, self.time, step=self.step_count)
+                reaction_gels += s.gel.chemistry.last_reaction_change
         t2 = _t.perf_counter()
         if self.grid is not None:
-            with threads_for(int(np.prod(self.grid.shape)), PARALLEL_MIN_CELLS):
+            cells = int(np.prod(self.grid.shape))
+            if (cells >= PARALLEL_MIN_CELLS) == (self._largest_gel() >= PARALLEL_MIN_ELEMENTS):
+                # the grid wants the thread count the gels' block already set
                 self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+            else:
+                with threads_for(cells, PARALLEL_MIN_CELLS):
+                    self.grid.step(self.dt, step_index=self.step_count, time=self.time)
         t3 = _t.perf_counter()
         h = self.dt / self.n_sub
         for sub in range(self.n_sub):
             if sub > 0:
                 self._mechanics_state()
-            for s in self.slots:
-                s.gel.move_nodes(h)
+            if self._batch is not None:
+                self._batch.move(h)
+            else:
+                for s in self.slots:
+                    s.gel.move_nodes(h)
         self._state_current = False
         t4 = _t.perf_counter()
         # the next step's mechanics state (positions and W are final for this step): its
@@ -444,7 +544,12 @@ class World:
     def _account(self, before, reaction_gels):
         b = self.budget
         gels_amount = self.amount_in_gels()
-        sol_amount = self.amount_in_solution()
+        if self.grid is not None:
+            # the next step's check of a finite u reads this pass's answer
+            sol_amount, self._grid_finite = self.grid.total_amount_and_finite()
+            self._grid_finite_at = (self.step_count + 1, self.grid.u_assignments)
+        else:
+            sol_amount = self.amount_in_solution()
         reaction_sol = self.grid.last_reaction_amount if self.grid is not None else 0.0
         wall = self.grid.last_wall_loss if self.grid is not None else 0.0
         lone_inflow = 0.0
@@ -472,14 +577,44 @@ class World:
         if recorder is not None and self.step_count == 0:
             self._ensure_geometry()
             recorder(self)
-        while self.step_count < n_end:
-            self.step()
-            if recorder is not None and self.step_count % rec_every == 0:
-                self._ensure_geometry()
-                recorder(self)
-            if every is not None and self.step_count % every[0] == 0 \
-                    and self.step_count < n_end:
-                every[1](self)
+        # one thread block for the whole run (setting the count per step costs microseconds)
+        with threads_for(self._largest_gel()):
+            self._threads_held = True
+            chooser = self._thread_chooser()
+            current = numba.get_num_threads()
+            try:
+                while self.step_count < n_end:
+                    if chooser is None:
+                        self.step()
+                    else:
+                        n = chooser.threads()
+                        if n != current:
+                            numba.set_num_threads(n)
+                            current = n
+                        plain = self.step_count % self.limit_every != 0  # no limit estimate
+                        t = _time.perf_counter()
+                        self.step()
+                        chooser.record(_time.perf_counter() - t, plain)
+                    if recorder is not None and self.step_count % rec_every == 0:
+                        self._ensure_geometry()
+                        recorder(self)
+                    if every is not None and self.step_count % every[0] == 0 \
+                            and self.step_count < n_end:
+                        every[1](self)
+            finally:
+                self._threads_held = False
+
+    def _thread_chooser(self):
+        """A :class:`gels.threads.ThreadChooser` for a batched world whose gels got one
+        thread while the user has more (inside :meth:`run`'s block), else None."""
+        most = outer_threads()
+        if not self.adaptive_threads or self._batch is None or most <= 1 \
+                or numba.get_num_threads() != 1:
+            return None
+        chooser = getattr(self, "_chooser", None)
+        if chooser is None or chooser.most != most:
+            chooser = self._chooser = ThreadChooser(most)
+        return chooser
 
     def _ensure_geometry(self):
         for g in self.gels:
