@@ -14,10 +14,11 @@ swells, and, with ``limit_phi_change`` set, also as soon as some element's phi h
 changed by more than that fraction since the last estimate (a collapsing gel
 stiffens within a few steps; the check costs one pass over the elements, each
 estimate about 120 force evaluations).  In a scene's ``[run]`` table
-``limit_phi_change = false`` (or 0, the default) leaves it off.  The chemistry's own limits (``dt_limits``: transport, and the reaction
-for explicit Euler) are checked at the same times; :attr:`limits` holds them all
-and :attr:`binding_limit` names the smallest.  The multi-gel world in :mod:`chemotaxis` has its own loop; this one is
-for a lone gel.
+``limit_phi_change = false`` (the default) leaves it off.  The chemistry's own
+limits (``dt_limits``: transport, and the reaction for explicit Euler) are checked
+at the same times; :attr:`limits` holds them all and :attr:`binding_limit` names
+the smallest.  The multi-gel world in :mod:`chemotaxis` has its own loop; this one
+is for a lone gel.
 """
 
 from __future__ import annotations
