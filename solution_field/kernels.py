@@ -146,11 +146,14 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     Flat C-order indices, unsigned (so numba adds no negative-index wraparound and LLVM
     vectorises the loop over ``k``); neighbours at offsets ``sx = ny nz`` (x), ``sy = nz``
     (y) and 1 (z).  ``wxm``, ``wxp``, ``wym``, ``wyp``: the row lies on the x-, x+, y-, y+
-    wall (that offset is then 0, see :func:`_face_term`).  The cells ``1 <= k <= nz-2``
-    run in one branch-free loop over the contiguous axis: if ``full`` (no wall, and the row
-    and its four neighbour rows are all solution) with plain differences, else with the
-    masked :func:`_face_term`, where an occupied neighbour adds ``0.0``, the same sum as
-    skipping it.  The cells ``k = 0`` and ``k = nz-1`` then add the floor and ceiling ghost
+    wall (that offset is then 0, see :func:`_face_term`).  A ``full`` row (no x or y wall,
+    and the row and its four neighbour rows all solution) runs in one branch-free loop
+    over all ``nz`` cells with plain differences, the floor and ceiling ghost terms chosen
+    by a select at ``k = 0`` and ``k = nz-1`` (the z neighbours are read and discarded
+    there: a full row is never the first or last of the array).  In the other rows the
+    cells ``1 <= k <= nz-2`` run in one branch-free loop with the masked
+    :func:`_face_term`, where an occupied neighbour adds ``0.0``, the same sum as skipping
+    it, and the cells ``k = 0`` and ``k = nz-1`` then add the floor and ceiling ghost
     terms.  Every cell gets the terms of :func:`_stencil_sum` in its order x-, x+, y-, y+,
     z-, z+.  ``full_m``, ``full_c``, ``full_p``: the row-is-full flags (``(ny,)``) of the
     slabs ``i-1``, ``i``, ``i+1``; the cells' sums go to the lanes ``r_lane``, ``m_lane``
@@ -170,6 +173,10 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     b1 = wall_b[1]
     b2 = wall_b[2]
     b3 = wall_b[3]
+    a4 = wall_a[4] - 1.0
+    a5 = wall_a[5] - 1.0
+    b4 = wall_b[4]
+    b5 = wall_b[5]
     for j in range(ny):
         wym = j == 0
         wyp = j == ny - 1
@@ -182,8 +189,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
         oxp = zero if wxp else sx
         oym = zero if wym else sy
         oyp = zero if wyp else sy
-        if full:
-            for k in range(1, nz - 1):
+        if full and nz >= 2:
+            for k in range(nz):
                 c = base + uint64(k)
                 uc = u_flat[c]
                 s = 0.0
@@ -191,11 +198,14 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 s += u_flat[c + sx] - uc
                 s += u_flat[c - sy] - uc
                 s += u_flat[c + sy] - uc
-                s += u_flat[c - one] - uc
-                s += u_flat[c + one] - uc
+                dzm = u_flat[c - one] - uc
+                s += (a4 * uc + b4) if k == 0 else dzm
+                dzp = u_flat[c + one] - uc
+                s += (a5 * uc + b5) if k == nz - 1 else dzp
                 _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate, u_new_flat, c,
                              r_lane, m_lane, k)
-        else:
+            continue
+        if not full:
             for k in range(1, nz - 1):
                 c = base + uint64(k)
                 uc = u_flat[c]

@@ -127,3 +127,69 @@ def test_active_sum_finite_is_active_sum_and_a_finiteness_check_of_every_cell():
         v[3, 2, 1] = bad
         active[3, 2, 1] = 0  # an occupied cell counts too, as in all_finite
         assert not active_sum_finite(v, active, out)
+
+
+def _lane_order_sums(u, active, reaction_code, rate):
+    """The per-slab sums of :func:`kernels.explicit_step` in its documented order.
+
+    Per slab ``i``: for each ``k`` lane, ``R(u)`` summed over ``j`` in order (active cells,
+    ``0.0`` added for occupied ones), then the lanes summed over ``k`` in order; the max
+    of ``|u|`` likewise.  Plain Python floats, so the order is exactly this one.
+    """
+    r = ref.reaction_rate_reference(u, reaction_code, rate)
+    nx, ny, nz = u.shape
+    partial_r = np.empty(nx)
+    partial_m = np.empty(nx)
+    for i in range(nx):
+        r_lane = [0.0] * nz
+        m_lane = [0.0] * nz
+        for j in range(ny):
+            for k in range(nz):
+                if active[i, j, k]:
+                    r_lane[k] += float(r[i, j, k])
+                    au = abs(float(u[i, j, k]))
+                    if au > m_lane[k]:
+                        m_lane[k] = au
+                else:
+                    r_lane[k] += 0.0
+        r_sum, amax = 0.0, 0.0
+        for k in range(nz):
+            r_sum += r_lane[k]
+            if m_lane[k] > amax:
+                amax = m_lane[k]
+        partial_r[i], partial_m[i] = r_sum, amax
+    return partial_r, partial_m
+
+
+@pytest.mark.parametrize("shape", [(7, 8, 37), (6, 5, 3), (5, 9, 16)])
+@pytest.mark.parametrize("walls", ["mixed", "general"])
+@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 0.0), (2, 0.37)])
+def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_code, rate):
+    # Grids of solution with three occupied cells, so that rows with a full
+    # neighbourhood (the plain-difference path over the whole row, floor and ceiling cells
+    # included) sit next to masked rows; nz = 37 and 16 run the vectorised loop with a
+    # remainder.  Each cell adds the same terms in the same order as the reference, so
+    # u_new agrees exactly (array_equal: up to the sign of a zero, as the reference adds
+    # 0.0 for an occupied neighbour); the sums are exact in the kernel's lane order.
+    rng = np.random.default_rng(sum(shape) + 7 * reaction_code + (walls == "general"))
+    u = rng.normal(size=shape) + 0.5
+    active = np.ones(shape, dtype=np.uint8)
+    active.flat[rng.choice(active.size, 3, replace=False)] = 0
+    if walls == "mixed":  # no-flux, u = 0 and fixed non-zero values, each kind on some face
+        wall_a = np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
+        wall_b = np.array([0.0, 0.0, 1.3, -0.4, 0.0, 2.2])
+    else:  # arbitrary ghost coefficients, every face
+        wall_a = rng.normal(size=6)
+        wall_b = rng.normal(size=6)
+    inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
+    u_new = np.empty_like(u)
+    partial_r = np.empty(shape[0])
+    partial_m = np.empty(shape[0])
+    kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_new,
+                          partial_r, partial_m)
+    exp_u, _, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
+                                              reaction_code, rate)
+    exp_r, exp_m = _lane_order_sums(u, active, reaction_code, rate)
+    assert np.array_equal(u_new, exp_u)
+    assert np.array_equal(partial_r, exp_r)
+    assert np.array_equal(partial_m, exp_m)
