@@ -72,12 +72,13 @@ def _stencil_sum(u, active, i, j, k, nx, ny, nz, uc, wall_a, wall_b):
 
 @njit(cache=True, inline="always")
 def _reaction_rate(uc, reaction_code, rate):
-    """``R(u)``: 0, ``-u^2`` or ``-rate u`` for codes 0, 1, 2."""
-    if reaction_code == 1:
-        return -uc * uc
-    if reaction_code == 2:
-        return -rate * uc
-    return 0.0
+    """``R(u)``: 0, ``-u^2`` or ``-rate u`` for codes 0, 1, 2.
+
+    Written with selects, ``(-u) u`` or ``(-rate) u`` (the same products as ``-u * u`` and
+    ``-rate * u``), so that a loop over cells keeps no branch on the code.
+    """
+    p = -uc if reaction_code == 1 else -rate
+    return p * uc if (reaction_code == 1 or reaction_code == 2) else 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -154,10 +155,13 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     cells ``1 <= k <= nz-2`` run in one branch-free loop with the masked
     :func:`_face_term`, where an occupied neighbour adds ``0.0``, the same sum as skipping
     it, and the cells ``k = 0`` and ``k = nz-1`` then add the floor and ceiling ghost
-    terms.  Every cell gets the terms of :func:`_stencil_sum` in its order x-, x+, y-, y+,
-    z-, z+.  ``full_m``, ``full_c``, ``full_p``: the row-is-full flags (``(ny,)``) of the
-    slabs ``i-1``, ``i``, ``i+1``; the cells' sums go to the lanes ``r_lane``, ``m_lane``
-    (``(nz,)``, see :func:`_finish_cell`).
+    terms.  Two full rows in a row (``j`` and ``j+1``) share one loop, which halves the
+    loads and stores of the lanes (row ``j`` is added to a lane before row ``j+1``, as in
+    the row-by-row order) and reads the cells they have in common once.  Every cell gets
+    the terms of :func:`_stencil_sum` in its order x-, x+, y-, y+, z-, z+.  ``full_m``,
+    ``full_c``, ``full_p``: the row-is-full flags (``(ny,)``) of the slabs ``i-1``, ``i``,
+    ``i+1``; the cells' sums go to the lanes ``r_lane``, ``m_lane`` (``(nz,)``, see
+    :func:`_finish_cell`).
     """
     zero = uint64(0)
     one = uint64(1)
@@ -177,7 +181,11 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     a5 = wall_a[5] - 1.0
     b4 = wall_b[4]
     b5 = wall_b[5]
+    done = False  # row j was updated with row j-1
     for j in range(ny):
+        if done:
+            done = False
+            continue
         wym = j == 0
         wyp = j == ny - 1
         full = False
@@ -185,6 +193,46 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
             full = (full_m[j] and full_p[j] and full_c[j - 1] and full_c[j]
                     and full_c[j + 1])
         base = uint64(i) * sx + uint64(j) * sy
+        if (full and nz >= 2 and j + 2 < ny and full_m[j + 1] and full_p[j + 1]
+                and full_c[j + 2]):
+            # rows j and j+1 both full: u_flat[c0 + sy] is uc1, u_flat[c1 - sy] is uc0
+            base1 = base + sy
+            for k in range(nz):
+                kk = uint64(k)
+                c0 = base + kk
+                c1 = base1 + kk
+                uc0 = u_flat[c0]
+                uc1 = u_flat[c1]
+                s0 = 0.0
+                s0 += u_flat[c0 - sx] - uc0
+                s0 += u_flat[c0 + sx] - uc0
+                s0 += u_flat[c0 - sy] - uc0
+                s0 += uc1 - uc0
+                d0m = u_flat[c0 - one] - uc0
+                s0 += (a4 * uc0 + b4) if k == 0 else d0m
+                d0p = u_flat[c0 + one] - uc0
+                s0 += (a5 * uc0 + b5) if k == nz - 1 else d0p
+                s1 = 0.0
+                s1 += u_flat[c1 - sx] - uc1
+                s1 += u_flat[c1 + sx] - uc1
+                s1 += uc0 - uc1
+                s1 += u_flat[c1 + sy] - uc1
+                d1m = u_flat[c1 - one] - uc1
+                s1 += (a4 * uc1 + b4) if k == 0 else d1m
+                d1p = u_flat[c1 + one] - uc1
+                s1 += (a5 * uc1 + b5) if k == nz - 1 else d1p
+                r0 = _reaction_rate(uc0, reaction_code, rate)
+                r1 = _reaction_rate(uc1, reaction_code, rate)
+                u_new_flat[c0] = uc0 + dt * (s0 * inv_h2 + r0)
+                u_new_flat[c1] = uc1 + dt * (s1 * inv_h2 + r1)
+                r_lane[k] = (r_lane[k] + r0) + r1
+                au0 = abs(uc0)
+                au1 = abs(uc1)
+                m = m_lane[k]
+                m = au0 if au0 > m else m
+                m_lane[k] = au1 if au1 > m else m
+            done = True
+            continue
         oxm = zero if wxm else sx
         oxp = zero if wxp else sx
         oym = zero if wym else sy
