@@ -104,7 +104,10 @@ def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, 
     ``s`` is the cell's neighbour sum (:func:`_stencil_sum`).  Writes
     ``u_new_flat[c] = uc + dt (s inv_h2 + R(uc))``, or ``uc`` if the cell is occupied, and
     for an active cell adds ``R(uc)`` to ``r_lane[k]`` and raises ``m_lane[k]`` to ``|uc|``
-    (a NaN never replaces the max, as with ``if au > amax``).
+    (a NaN never replaces the max, as with ``if au > amax``).  The new lane max gets
+    ``+ 0.0``, which changes no value here (a lane max is never NaN or ``-0.0``) but keeps
+    LLVM from turning the store into a masked one (stored only where the max rose): the
+    next row's load of that lane cannot be forwarded from a masked store and waits.
     """
     r = _reaction_rate(uc, reaction_code, rate)
     un = uc + dt * (s * inv_h2 + r)
@@ -112,7 +115,7 @@ def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, 
     r_lane[k] += r if is_active else 0.0
     au = abs(uc) if is_active else 0.0
     m = m_lane[k]
-    m_lane[k] = au if au > m else m
+    m_lane[k] = (au if au > m else m) + 0.0
 
 
 @njit(cache=True, inline="always")
@@ -230,7 +233,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 au1 = abs(uc1)
                 m = m_lane[k]
                 m = au0 if au0 > m else m
-                m_lane[k] = au1 if au1 > m else m
+                m_lane[k] = (au1 if au1 > m else m) + 0.0  # see _finish_cell
             done = True
             continue
         oxm = zero if wxm else sx

@@ -178,9 +178,10 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     if walls == "mixed":  # no-flux, u = 0 and fixed non-zero values, each kind on some face
         wall_a = np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
         wall_b = np.array([0.0, 0.0, 1.3, -0.4, 0.0, 2.2])
-    else:  # arbitrary ghost coefficients, every face
+    else:  # arbitrary ghost coefficients, every face; and a NaN, which the max skips
         wall_a = rng.normal(size=6)
         wall_b = rng.normal(size=6)
+        u[shape[0] // 2, shape[1] // 2, 0] = np.nan
     inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
     u_new = np.empty_like(u)
     partial_r = np.empty(shape[0])
@@ -190,6 +191,6 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     exp_u, _, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
                                               reaction_code, rate)
     exp_r, exp_m = _lane_order_sums(u, active, reaction_code, rate)
-    assert np.array_equal(u_new, exp_u)
-    assert np.array_equal(partial_r, exp_r)
+    assert np.array_equal(u_new, exp_u, equal_nan=True)
+    assert np.array_equal(partial_r, exp_r, equal_nan=True)
     assert np.array_equal(partial_m, exp_m)
