@@ -6,8 +6,10 @@ method: the masked 7-point diffusion, the reaction, the wall-loss bookkeeping.
 Compared with the vectorised numpy reference of :mod:`solution_field.reference`
 and with the memory-bandwidth bound, a plain copy of an array of the grid's size
 (``np.copyto``: one read and one write per cell; the step reads u and the mask and
-writes u_new).  Each figure is the median of several timed runs after a warm-up;
-the load average is printed because other processes on the machine distort it.
+writes u_new).  Each figure is the median of several timed runs after a warm-up
+(the threaded step and the copy: 15 runs each, taken in turns, so that their ratio
+sees the same machine); the load average is printed because other processes on the
+machine distort it.
 
     python -m experiments.bench_solution
 """
@@ -41,6 +43,28 @@ def _time(fn, min_time=0.2, runs=5):
     return statistics.median(per_call)
 
 
+def _time_interleaved(fns, min_time=0.1, runs=15):
+    """:func:`_time` for several functions, their runs interleaved: medians, in order.
+
+    The machine's speed drifts over seconds; timing the step and the copy in turns keeps
+    both in the same conditions, so their ratio (the % of copy) scatters less.
+    """
+    for fn in fns:
+        fn()
+    per_call = [[] for _ in fns]
+    for _ in range(runs):
+        for fn, out in zip(fns, per_call):
+            reps, start = 0, time.perf_counter()
+            while True:
+                fn()
+                reps += 1
+                elapsed = time.perf_counter() - start
+                if elapsed >= min_time:
+                    break
+            out.append(elapsed / reps)
+    return [statistics.median(t) for t in per_call]
+
+
 def main(shapes=((100, 100, 30), (200, 200, 40))):
     threads = numba.config.NUMBA_NUM_THREADS
     load = os.getloadavg()
@@ -68,8 +92,7 @@ def main(shapes=((100, 100, 30), (200, 200, 40))):
         numba.set_num_threads(1)
         t1 = _time(lambda: grid.step(dt))
         numba.set_num_threads(threads)
-        tn = _time(lambda: grid.step(dt))
-        t_copy = _time(lambda: np.copyto(u_copy, u))
+        tn, t_copy = _time_interleaved([lambda: grid.step(dt), lambda: np.copyto(u_copy, u)])
         print(f"{str(shape):>14} {n:>9d} {n / t_np / 1e9:11.3f} {n / t1 / 1e9:9.3f} "
               f"{n / tn / 1e9:9.3f} {n / t_copy / 1e9:7.3f} {100 * t_copy / tn:6.0f}%")
         rows.append({"grid": list(shape), "cells": n, "numpy_cell_steps_per_s": n / t_np,
