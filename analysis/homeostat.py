@@ -28,7 +28,8 @@ from analysis.oscillation import upward_crossings
 CONVERGED_RTOL = 1e-2
 
 
-def _series(ds: xr.Dataset):
+def series(ds: xr.Dataset):
+    """``(time, temperature, tip_height)`` as float arrays of one thermal-gel run."""
     for name in ("temperature", "tip_height"):
         if name not in ds:
             raise AnalysisInputError("ds", sorted(ds.data_vars),
@@ -50,7 +51,7 @@ def interface_height(ds: xr.Dataset, value=None) -> float:
 
 def cycles(ds: xr.Dataset, interface=None) -> xr.Dataset:
     """Complete cycles between upward crossings of the tip height through the interface."""
-    t, temp, z = _series(ds)
+    t, temp, z = series(ds)
     level = interface_height(ds, interface)
     starts = upward_crossings(t, z, level)
     rows = []
@@ -104,7 +105,7 @@ def branch_heights(ds: xr.Dataset, temperature: float, interface=None) -> tuple[
     falls (cooling) are each interpolated at ``temperature``, which must lie inside
     the cycle's T range on both.
     """
-    t, temp, z = _series(ds)
+    t, temp, z = series(ds)
     table = cycles(ds, interface)
     if table.sizes["cycle"] == 0:
         raise AnalysisInputError("ds", "no complete cycle", "a run with at least one cycle")

@@ -268,8 +268,8 @@ def plot_homeostat(ds: xr.Dataset, path=None, title: str | None = None) -> Figur
     colours, the interface plane as a line and the start marked.  Right: tip height
     and T against time on twin axes, with the plane.
     """
-    from analysis.homeostat import _series, interface_height
-    t, temp, z = _series(ds)
+    from analysis.homeostat import interface_height, series
+    t, temp, z = series(ds)
     level = interface_height(ds)
     fig = Figure(figsize=(11.0, 4.2), layout="constrained")
     FigureCanvasAgg(fig)

@@ -46,7 +46,8 @@ from numba import njit, prange
 from chemotaxis.exchange import (STATUS_BLOCKED, probe_stencils, solution_fluxes,
                                  spread_to_grid)
 from gels.bz import BZChemistry
-from gels.bz_reaction import _ros2_safe_1, _rates1
+from chemotaxis.state_checks import mechanics_ok
+from gels.bz_reaction import _ros2_safe_1, _rates1, amounts_state_ok
 from gels.mechanics import element_one, gather_one
 from gels.transport import _transport_one
 
@@ -155,26 +156,12 @@ def batch_state_ok(node_positions, element_min_jacobian, element_phi, U, W, elem
                    element_start, q):
     """True when every gel passes :func:`chemotaxis.state_checks.mechanics_ok` and its
     chemistry's :func:`gels.bz_reaction.amounts_state_ok` (``q`` per gel)."""
-    for n in range(node_positions.shape[0]):
-        for ax in range(3):
-            if not np.isfinite(node_positions[n, ax]):
-                return False
-    for m in range(element_phi.shape[0]):
-        if not element_min_jacobian[m] > 0.0:
-            return False
-        p = element_phi[m]
-        if not (p > 0.0 and p < 1.0):
-            return False
+    if not mechanics_ok(node_positions, element_min_jacobian, element_phi):
+        return False
     for g in range(element_start.shape[0] - 1):
-        qg = q[g]
-        for m in range(element_start[g], element_start[g + 1]):
-            u = U[m] / element_volume[m]
-            v = W[m] / element_volume[m]
-            if not (np.isfinite(u) and np.isfinite(v)):
-                return False
-            a = 1.0 - element_phi[m]
-            if u <= -qg * a * a:
-                return False
+        s, e = element_start[g], element_start[g + 1]
+        if not amounts_state_ok(U[s:e], W[s:e], element_volume[s:e], element_phi[s:e], q[g]):
+            return False
     return True
 
 

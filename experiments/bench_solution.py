@@ -27,20 +27,21 @@ from solution_field import SolutionGrid
 from solution_field import reference
 
 
+def _seconds_per_call(fn, min_time):
+    """Seconds per call of ``fn``, calling it until ``min_time`` has passed."""
+    reps, start = 0, time.perf_counter()
+    while True:
+        fn()
+        reps += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= min_time:
+            return elapsed / reps
+
+
 def _time(fn, min_time=0.2, runs=5):
     """Median seconds per call of ``fn`` over ``runs`` runs of at least ``min_time`` each."""
     fn()
-    per_call = []
-    for _ in range(runs):
-        reps, start = 0, time.perf_counter()
-        while True:
-            fn()
-            reps += 1
-            elapsed = time.perf_counter() - start
-            if elapsed >= min_time:
-                break
-        per_call.append(elapsed / reps)
-    return statistics.median(per_call)
+    return statistics.median(_seconds_per_call(fn, min_time) for _ in range(runs))
 
 
 def _time_interleaved(fns, min_time=0.1, runs=15):
@@ -54,14 +55,7 @@ def _time_interleaved(fns, min_time=0.1, runs=15):
     per_call = [[] for _ in fns]
     for _ in range(runs):
         for fn, out in zip(fns, per_call):
-            reps, start = 0, time.perf_counter()
-            while True:
-                fn()
-                reps += 1
-                elapsed = time.perf_counter() - start
-                if elapsed >= min_time:
-                    break
-            out.append(elapsed / reps)
+            out.append(_seconds_per_call(fn, min_time))
     return [statistics.median(t) for t in per_call]
 
 
