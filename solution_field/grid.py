@@ -259,19 +259,42 @@ class SolutionGrid:
         self.cumulative_wall_loss += self.last_wall_loss
         self.cumulative_reaction_amount += self.last_reaction_amount
 
+    def _u_flag(self, dt: float) -> float:
+        """The largest ``|u|`` at which ``dt`` is surely within the explicit limit.
+
+        The limit ``2 / (12/h^2 + 2 max|u|)`` of disproportionation is broken only where
+        ``|u| > (1 + slack)/dt - 6/h^2``; the flag sits below that by ``1e-9`` of the first
+        term, which covers the rounding of the limit's own formula, so a step with no cell
+        above the flag passes the exact test.  A negative flag (dt beyond ``h^2/6`` alone)
+        means the exact test runs every step.  Other reactions have a stiffness that does
+        not depend on u: no cell is flagged (inf).
+        """
+        if self.reaction.name != "disproportionation":
+            return math.inf
+        first = (1.0 + DT_LIMIT_SLACK) / dt
+        flag = first - 6.0 * self._inv_h2 - 1e-9 * first
+        return flag if flag >= 0.0 else -1.0
+
     def _step_explicit(self, dt: float, step_index, time) -> None:
         u, u_new = self._u, self._u_next
-        kernels.explicit_step(u, self._active, self._inv_h2, dt, self._wall_a, self._wall_b,
-                              self.reaction.code, self.reaction.rate, u_new,
-                              self._partial_a, self._partial_b)
-        limit = 2.0 / (12.0 * self._inv_h2 + self.reaction.stiffness(self._partial_b.max()))
-        if dt > limit * (1.0 + DT_LIMIT_SLACK):
-            raise StabilityError(
-                "dt_above_limit", where="solution grid", step=step_index, time=time,
-                value=dt, limit=limit,
-                hint=(f"explicit diffusion needs dt <= 2/(12/h^2 + reaction stiffness) "
-                      f"(h^2/6 = {self.h ** 2 / 6:.6g} without reaction); lower dt or use "
-                      "method 'spectral' (no occupied cells, zero wall values)"))
+        u_flag = self._u_flag(dt)
+        over = kernels.explicit_step(u, self._active, self._inv_h2, dt, self._wall_a,
+                                     self._wall_b, self.reaction.code, self.reaction.rate,
+                                     u_flag, u_new, self._partial_a)
+        if over > 0 or u_flag < 0.0 or u_flag == math.inf:
+            # the exact test, on max|u| of the input (only where a cell is above the flag)
+            absmax = 0.0
+            if u_flag != math.inf:
+                kernels.active_absmax(u, self._active, self._partial_b)  # keeps _partial_a
+                absmax = float(self._partial_b.max())
+            limit = 2.0 / (12.0 * self._inv_h2 + self.reaction.stiffness(absmax))
+            if dt > limit * (1.0 + DT_LIMIT_SLACK):
+                raise StabilityError(
+                    "dt_above_limit", where="solution grid", step=step_index, time=time,
+                    value=dt, limit=limit,
+                    hint=(f"explicit diffusion needs dt <= 2/(12/h^2 + reaction stiffness) "
+                          f"(h^2/6 = {self.h ** 2 / 6:.6g} without reaction); lower dt or use "
+                          "method 'spectral' (no occupied cells, zero wall values)"))
         kernels.wall_loss(u, self._active, self.h, dt, self._wall_a, self._wall_b, self._loss)
         reaction_amount = dt * float(self._partial_a.sum()) * self.cell_volume
         self._u, self._u_next = u_new, u

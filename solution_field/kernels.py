@@ -98,24 +98,20 @@ def masked_laplacian(u, active, inv_h2, wall_a, wall_b, out):
 
 @njit(cache=True, inline="always")
 def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, c, r_lane,
-                 m_lane, k):
+                 u_flag, k):
     """Last part of one cell of :func:`explicit_step`, branch-free (selects only).
 
     ``s`` is the cell's neighbour sum (:func:`_stencil_sum`).  Writes
     ``u_new_flat[c] = uc + dt (s inv_h2 + R(uc))``, or ``uc`` if the cell is occupied, and
-    for an active cell adds ``R(uc)`` to ``r_lane[k]`` and raises ``m_lane[k]`` to ``|uc|``
-    (a NaN never replaces the max, as with ``if au > amax``).  The new lane max gets
-    ``+ 0.0``, which changes no value here (a lane max is never NaN or ``-0.0``) but keeps
-    LLVM from turning the store into a masked one (stored only where the max rose): the
-    next row's load of that lane cannot be forwarded from a masked store and waits.
+    for an active cell adds ``R(uc)`` to ``r_lane[k]``.  Returns 1 if the cell is active
+    and ``|uc| > u_flag``, else 0 (a NaN is never above), so the caller counts such cells
+    in an integer sum, which LLVM vectorises without reordering anything that rounds.
     """
     r = _reaction_rate(uc, reaction_code, rate)
     un = uc + dt * (s * inv_h2 + r)
     u_new_flat[c] = un if is_active else uc
     r_lane[k] += r if is_active else 0.0
-    au = abs(uc) if is_active else 0.0
-    m = m_lane[k]
-    m_lane[k] = (au if au > m else m) + 0.0
+    return 1 if (is_active and abs(uc) > u_flag) else 0
 
 
 @njit(cache=True, inline="always")
@@ -144,7 +140,7 @@ def _face_term(u_flat, active_flat, c, off_down, off_up, uc, at_wall, am1, b):
 
 @njit(cache=True)
 def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, full_p,
-               inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, m_lane):
+               inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, u_flag):
     """Explicit update of the ``ny`` rows ``(i, j, :)`` of x slab ``i`` (row start ``base``).
 
     Flat C-order indices, unsigned (so numba adds no negative-index wraparound and LLVM
@@ -163,8 +159,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     the row-by-row order) and reads the cells they have in common once.  Every cell gets
     the terms of :func:`_stencil_sum` in its order x-, x+, y-, y+, z-, z+.  ``full_m``,
     ``full_c``, ``full_p``: the row-is-full flags (``(ny,)``) of the slabs ``i-1``, ``i``,
-    ``i+1``; the cells' sums go to the lanes ``r_lane``, ``m_lane`` (``(nz,)``, see
-    :func:`_finish_cell`).
+    ``i+1``; the cells' reaction rates go to the lanes ``r_lane`` (``(nz,)``, see
+    :func:`_finish_cell`).  Returns the number of active cells with ``|u| > u_flag``.
     """
     zero = uint64(0)
     one = uint64(1)
@@ -184,6 +180,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     a5 = wall_a[5] - 1.0
     b4 = wall_b[4]
     b5 = wall_b[5]
+    over = 0
     done = False  # row j was updated with row j-1
     for j in range(ny):
         if done:
@@ -229,11 +226,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 u_new_flat[c0] = uc0 + dt * (s0 * inv_h2 + r0)
                 u_new_flat[c1] = uc1 + dt * (s1 * inv_h2 + r1)
                 r_lane[k] = (r_lane[k] + r0) + r1
-                au0 = abs(uc0)
-                au1 = abs(uc1)
-                m = m_lane[k]
-                m = au0 if au0 > m else m
-                m_lane[k] = (au1 if au1 > m else m) + 0.0  # see _finish_cell
+                over += (1 if abs(uc0) > u_flag else 0) + (1 if abs(uc1) > u_flag else 0)
             done = True
             continue
         oxm = zero if wxm else sx
@@ -253,8 +246,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 s += (a4 * uc + b4) if k == 0 else dzm
                 dzp = u_flat[c + one] - uc
                 s += (a5 * uc + b5) if k == nz - 1 else dzp
-                _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate, u_new_flat, c,
-                             r_lane, m_lane, k)
+                over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate,
+                                     u_new_flat, c, r_lane, u_flag, k)
             continue
         if not full:
             for k in range(1, nz - 1):
@@ -267,8 +260,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
                 s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
                 s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
-                _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
-                             u_new_flat, c, r_lane, m_lane, k)
+                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                     rate, u_new_flat, c, r_lane, u_flag, k)
         # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
         for k in (0, nz - 1):
             c = base + uint64(k)
@@ -286,8 +279,9 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 s += (wall_a[5] - 1.0) * uc + wall_b[5]
             elif active_flat[c + one] != 0:
                 s += u_flat[c + one] - uc
-            _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
-                         u_new_flat, c, r_lane, m_lane, k)
+            over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
+                                 u_new_flat, c, r_lane, u_flag, k)
+    return over
 
 
 @njit(cache=True)
@@ -300,40 +294,36 @@ def _full_rows(active_flat, i, ny, nz, out):
 
 @njit(cache=True)
 def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, inv_h2, dt,
-                wall_a, wall_b, reaction_code, rate, partial_reaction, partial_absmax):
-    """The x slabs ``i_start <= i < i_stop`` in order, each with its own sums.
+                wall_a, wall_b, reaction_code, rate, u_flag, partial_reaction):
+    """The x slabs ``i_start <= i < i_stop`` in order, each with its own sum.
 
     Keeps the row-is-full flags of the slabs ``i-1``, ``i``, ``i+1`` (:func:`_full_rows`)
-    as a sliding window, so the mask is scanned about once per step.  Per slab, the sums
-    over its active cells are kept per ``k`` lane (``(nz,)``, summed over ``j`` in order)
-    and then reduced over ``k`` in order into ``partial_reaction[i]`` and
-    ``partial_absmax[i]``.
+    as a sliding window, so the mask is scanned about once per step.  Per slab, the
+    reaction rates of its active cells are summed per ``k`` lane (``(nz,)``, over ``j`` in
+    order) and then over ``k`` in order into ``partial_reaction[i]``.  Returns the number
+    of active cells with ``|u| > u_flag`` in the chunk.
     """
     r_lane = np.empty(nz)
-    m_lane = np.empty(nz)
     full_m = np.zeros(ny, dtype=np.bool_)
     full_c = np.zeros(ny, dtype=np.bool_)
     full_p = np.zeros(ny, dtype=np.bool_)
     if i_start > 0:
         _full_rows(active_flat, i_start - 1, ny, nz, full_m)
     _full_rows(active_flat, i_start, ny, nz, full_c)
+    over = 0
     for i in range(i_start, i_stop):
         if i + 1 < nx:
             _full_rows(active_flat, i + 1, ny, nz, full_p)
         r_lane[:] = 0.0
-        m_lane[:] = 0.0
-        _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, full_p,
-                   inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, m_lane)
+        over += _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c,
+                           full_p, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane,
+                           u_flag)
         r_sum = 0.0
-        amax = 0.0
         for k in range(nz):
             r_sum += r_lane[k]
-            m = m_lane[k]
-            if m > amax:
-                amax = m
         partial_reaction[i] = r_sum
-        partial_absmax[i] = amax
         full_m, full_c, full_p = full_c, full_p, full_m
+    return over
 
 
 SLABS_PER_CHUNK = 4
@@ -341,20 +331,24 @@ SLABS_PER_CHUNK = 4
 
 
 @njit(cache=True, parallel=True)
-def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_new,
-                  partial_reaction, partial_absmax):
+def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag, u_new,
+                  partial_reaction):
     """One explicit Euler step ``u_new = u + dt (lap u + R(u))`` on active cells.
 
     Occupied cells are copied unchanged.  Per x slab ``i`` it also writes
-    ``partial_reaction[i] = sum R(u)`` and ``partial_absmax[i] = max |u|`` over the active
-    cells of the input (both ``(nx,)``), for the reaction budget and the stability limit.
+    ``partial_reaction[i] = sum R(u)`` over the active cells of the input (``(nx,)``), for
+    the reaction budget, and it returns the number of active cells with ``|u| > u_flag``,
+    for the stability limit: the caller sets ``u_flag`` to the largest ``|u|`` its ``dt``
+    allows and looks at the cells only when one is above (:meth:`SolutionGrid.step`).  An
+    integer count vectorises as a plain sum; a running max of ``|u|`` per lane, which
+    this kernel kept before, cost 8-10 % of the step.
 
     Each cell gets the terms of :func:`_stencil_sum` in the same order, so ``u_new`` is the
     same, bit for bit (up to the sign of a zero), as ``u + dt (masked_laplacian + R)``.
     Row by row (:func:`_slab_step`): a branch-free loop over the contiguous axis that LLVM
     vectorises, without the mask where the row and its neighbours are all solution.  The
     parallel loop runs over fixed chunks of :data:`SLABS_PER_CHUNK` slabs
-    (:func:`_chunk_step`).  Each slab's sums are reduced over ``k`` lanes in a fixed order
+    (:func:`_chunk_step`).  Each slab's sum is reduced over ``k`` lanes in a fixed order
     that does not depend on the thread count, though it is not the cell order of a plain
     loop (the last bits of ``partial_reaction`` differ from it).  Specialising the loops on
     the reaction code gained nothing measurable and tripled the compile time.
@@ -365,11 +359,14 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_
     active_flat = active.reshape(n)
     u_new_flat = u_new.reshape(n)
     n_chunks = (nx + SLABS_PER_CHUNK - 1) // SLABS_PER_CHUNK
+    over = 0
     for chunk in prange(n_chunks):
         i_start = chunk * SLABS_PER_CHUNK
         i_stop = min(i_start + SLABS_PER_CHUNK, nx)
-        _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, inv_h2,
-                    dt, wall_a, wall_b, reaction_code, rate, partial_reaction, partial_absmax)
+        over += _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz,
+                            inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag,
+                            partial_reaction)
+    return over
 
 
 @njit(cache=True)

@@ -46,14 +46,15 @@ def test_explicit_step_kernel_matches_reference(reaction_code, rate):
     inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
     u_new = np.empty_like(u)
     partial_r = np.empty(u.shape[0])
-    partial_m = np.empty(u.shape[0])
-    kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_new,
-                          partial_r, partial_m)
-    exp_u, exp_r, exp_m = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
-                                                      reaction_code, rate)
+    flag = float(np.median(np.abs(u)))
+    over = kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate,
+                                 flag, u_new, partial_r)
+    exp_u, exp_r, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
+                                                  reaction_code, rate)
     assert _close(u_new, exp_u)
     assert abs(partial_r.sum() - exp_r) <= RTOL * max(abs(exp_r), np.abs(u).max() ** 2)
-    assert partial_m.max() == exp_m
+    expected_over = int(np.count_nonzero(np.abs(u[active != 0]) > flag))
+    assert over == expected_over and 0 < over < active.sum()
     assert np.array_equal(u_new[active == 0], u[active == 0])
 
 
@@ -105,12 +106,13 @@ def test_explicit_step_is_independent_of_thread_count():
         numba.set_num_threads(n_threads)
         u_new = np.empty_like(u)
         pr = np.empty(16)
-        pm = np.empty(16)
-        kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 0.0, u_new, pr, pm)
-        results.append((u_new, pr.sum()))
+        over = kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 0.0, 0.5, u_new,
+                                     pr)
+        results.append((u_new, pr.sum(), over))
     numba.set_num_threads(n_max)
-    for u_new, r in results[1:]:
+    for u_new, r, over in results[1:]:
         assert np.array_equal(u_new, results[0][0]) and r == results[0][1]
+        assert over == results[0][2]
 
 
 def test_active_sum_finite_is_active_sum_and_a_finiteness_check_of_every_cell():
@@ -133,32 +135,25 @@ def _lane_order_sums(u, active, reaction_code, rate):
     """The per-slab sums of :func:`kernels.explicit_step` in its documented order.
 
     Per slab ``i``: for each ``k`` lane, ``R(u)`` summed over ``j`` in order (active cells,
-    ``0.0`` added for occupied ones), then the lanes summed over ``k`` in order; the max
-    of ``|u|`` likewise.  Plain Python floats, so the order is exactly this one.
+    ``0.0`` added for occupied ones), then the lanes summed over ``k`` in order.  Plain
+    Python floats, so the order is exactly this one.
     """
     r = ref.reaction_rate_reference(u, reaction_code, rate)
     nx, ny, nz = u.shape
     partial_r = np.empty(nx)
-    partial_m = np.empty(nx)
     for i in range(nx):
         r_lane = [0.0] * nz
-        m_lane = [0.0] * nz
         for j in range(ny):
             for k in range(nz):
                 if active[i, j, k]:
                     r_lane[k] += float(r[i, j, k])
-                    au = abs(float(u[i, j, k]))
-                    if au > m_lane[k]:
-                        m_lane[k] = au
                 else:
                     r_lane[k] += 0.0
-        r_sum, amax = 0.0, 0.0
+        r_sum = 0.0
         for k in range(nz):
             r_sum += r_lane[k]
-            if m_lane[k] > amax:
-                amax = m_lane[k]
-        partial_r[i], partial_m[i] = r_sum, amax
-    return partial_r, partial_m
+        partial_r[i] = r_sum
+    return partial_r
 
 
 @pytest.mark.parametrize("shape", [(7, 8, 37), (6, 5, 3), (5, 9, 16)])
@@ -185,12 +180,13 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
     u_new = np.empty_like(u)
     partial_r = np.empty(shape[0])
-    partial_m = np.empty(shape[0])
-    kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_new,
-                          partial_r, partial_m)
+    flag = 0.5  # about half the cells are above (u ~ N(0.5, 1)); a NaN never is
+    over = kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate,
+                                 flag, u_new, partial_r)
     exp_u, _, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
                                               reaction_code, rate)
-    exp_r, exp_m = _lane_order_sums(u, active, reaction_code, rate)
+    exp_r = _lane_order_sums(u, active, reaction_code, rate)
     assert np.array_equal(u_new, exp_u, equal_nan=True)
     assert np.array_equal(partial_r, exp_r, equal_nan=True)
-    assert np.array_equal(partial_m, exp_m)
+    with np.errstate(invalid="ignore"):
+        assert over == np.count_nonzero((np.abs(u) > flag) & (active != 0))

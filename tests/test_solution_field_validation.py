@@ -102,3 +102,33 @@ def test_spectral_method_takes_steps_far_above_the_explicit_limit():
     assert grid.dt_limit() == np.inf
     grid.step(50.0)
     assert np.all(np.isfinite(grid.u)) and grid.u.min() >= 0.0 and grid.u.max() < 1.0
+
+
+@pytest.mark.parametrize("hot_cell_occupied", [False, True])
+def test_flagged_limit_check_decides_as_the_exact_formula(hot_cell_occupied):
+    # The step flags cells above the largest |u| its dt allows and runs the exact test
+    # only then; it must raise exactly when dt > limit (1 + slack) with the limit from the
+    # max |u| of the active cells, at any distance from the limit.
+    from solution_field.grid import DT_LIMIT_SLACK
+    rng = np.random.default_rng(5)
+    u0 = rng.uniform(0.0, 1.0, SHAPE)
+    u0[2, 3, 1] = 40.0  # the hottest cell sets the limit unless it is occupied
+    mask = np.zeros(SHAPE, dtype=bool)
+    mask[2, 3, 1] = hot_cell_occupied
+    top = float(u0[~mask].max())
+    limit = 2.0 / (12.0 + 2.0 * top)
+    raised_at = []
+    for rel in (-1e-6, -1e-9, -1e-12, -1e-14, 0.0, 1e-14, 1e-12, 1e-11, 1e-9, 1e-6):
+        grid = SolutionGrid(SHAPE, u0=u0)
+        grid.set_occupancy(mask)
+        dt = limit * (1.0 + rel)
+        expected = dt > (2.0 / (12.0 + grid.reaction.stiffness(top))) * (1.0 + DT_LIMIT_SLACK)
+        try:
+            grid.step(dt)
+            raised = False
+        except StabilityError as err:
+            assert err.check == "dt_above_limit" and err.limit == pytest.approx(limit)
+            raised = True
+        assert raised == expected, rel
+        raised_at.append(raised)
+    assert raised_at == [False] * 7 + [True] * 3  # the slack is 1e-12: up to it passes
