@@ -249,6 +249,25 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate,
                                      u_new_flat, c, r_lane, u_flag, k)
             continue
+        if not (wxm and wym) and not (wxp and wyp):
+            # not the first or last row of the array: one loop over all nz cells, the
+            # floor and ceiling terms chosen by a select (their z neighbour, in the row
+            # before or after, is read and discarded)
+            for k in range(nz):
+                c = base + uint64(k)
+                uc = u_flat[c]
+                s = 0.0
+                s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+                s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+                s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+                s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+                dzm = (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
+                s += (a4 * uc + b4) if k == 0 else dzm
+                dzp = (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
+                s += (a5 * uc + b5) if k == nz - 1 else dzp
+                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                     rate, u_new_flat, c, r_lane, u_flag, k)
+            continue
         if not full:
             for k in range(1, nz - 1):
                 c = base + uint64(k)
@@ -439,41 +458,71 @@ def react_exact(u, active, dt, reaction_code, rate, u_new, partial_change, parti
         partial_min_denominator[i] = dmin
 
 
+SUM_LANES = 32
+"""Lanes of the per-slab sums of :func:`active_sum`: cell ``p = j nz + k`` of a slab adds to
+lane ``p mod SUM_LANES``."""
+
+
+@njit(cache=True, inline="always")
+def _slab_lane_sum(u_flat, active_flat, base, sx, lane):
+    """Sum of ``u`` over the active cells of the slab of ``sx`` cells starting at flat index
+    ``base``, in lanes: cell ``p`` adds to ``lane[p mod SUM_LANES]`` (``0.0`` for an
+    occupied one), in increasing ``p``; then the lanes are summed in order.
+
+    A plain running sum waits on each add's latency (about 4 cycles a cell); the lane
+    adds are independent, so LLVM vectorises them, whatever the row length.  Also
+    returns the number of cells, active or not, whose ``u - u`` is not 0 (NaN or
+    infinite values).
+    """
+    bad = 0
+    for q in range(SUM_LANES):
+        lane[q] = 0.0
+    for p0 in range(0, sx, SUM_LANES):
+        block = base + uint64(p0)
+        for q in range(min(SUM_LANES, sx - p0)):
+            c = block + uint64(q)
+            x = u_flat[c]
+            lane[q] += x if active_flat[c] != 0 else 0.0
+            bad += 0 if (x - x) == 0.0 else 1
+    s = 0.0
+    for q in range(SUM_LANES):
+        s += lane[q]
+    return s, bad
+
+
 @njit(cache=True, parallel=True)
 def active_sum(u, active, partial_sum):
-    """``partial_sum[i] = sum u`` over the active cells of x slab ``i``."""
+    """``partial_sum[i] = sum u`` over the active cells of x slab ``i`` (in the lanes of
+    :func:`_slab_lane_sum`)."""
     nx, ny, nz = u.shape
+    n = nx * ny * nz
+    u_flat = u.reshape(n)
+    active_flat = active.reshape(n)
+    lanes = np.empty((nx, SUM_LANES))
     for i in prange(nx):
-        s = 0.0
-        for j in range(ny):
-            for k in range(nz):
-                if active[i, j, k] != 0:
-                    s += u[i, j, k]
-        partial_sum[i] = s
+        partial_sum[i], _ = _slab_lane_sum(u_flat, active_flat, uint64(i * ny * nz), ny * nz,
+                                           lanes[i])
 
 
 @njit(cache=True, parallel=True)
 def active_sum_finite(u, active, partial_sum):
     """:func:`active_sum`, and whether every cell (active or not) is finite.
 
-    The sums are those of :func:`active_sum` bit for bit (same order); the same loop
-    adds ``u - u`` (0, or NaN for NaN and infinity) over all cells.  Returns True when
-    all are finite (the sum of zeros and NaNs does not depend on the thread count).
+    The sums are those of :func:`active_sum` bit for bit (the same lanes); the same loop
+    counts the cells whose ``u - u`` is not 0 (NaN and infinity).  Returns True when none
+    is.
     """
     nx, ny, nz = u.shape
-    bad = 0.0
+    n = nx * ny * nz
+    u_flat = u.reshape(n)
+    active_flat = active.reshape(n)
+    lanes = np.empty((nx, SUM_LANES))
+    bad = 0
     for i in prange(nx):
-        s = 0.0
-        d = 0.0
-        for j in range(ny):
-            for k in range(nz):
-                x = u[i, j, k]
-                if active[i, j, k] != 0:
-                    s += x
-                d += x - x
-        partial_sum[i] = s
-        bad += d
-    return bad == 0.0
+        partial_sum[i], b = _slab_lane_sum(u_flat, active_flat, uint64(i * ny * nz), ny * nz,
+                                           lanes[i])
+        bad += b
+    return bad == 0
 
 
 @njit(cache=True, parallel=True)

@@ -124,6 +124,17 @@ def test_active_sum_finite_is_active_sum_and_a_finiteness_check_of_every_cell():
     active_sum(u, active, ref)
     assert active_sum_finite(u, active, out)
     np.testing.assert_array_equal(out, ref)
+    # the documented order: cell p = j nz + k of a slab into lane p mod SUM_LANES, in
+    # increasing p, then the lanes in order (plain Python floats)
+    lanes = kernels.SUM_LANES
+    for i in range(9):
+        lane = [0.0] * lanes
+        for p, (x, a) in enumerate(zip(u[i].ravel(), active[i].ravel())):
+            lane[p % lanes] += float(x) if a else 0.0
+        total = 0.0
+        for q in range(lanes):
+            total += lane[q]
+        assert out[i] == total
     for bad in (np.nan, np.inf, -np.inf):
         v = u.copy()
         v[3, 2, 1] = bad
