@@ -303,6 +303,168 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     return over
 
 
+RUNS_BELOW_NZ = 32
+"""Grids with fewer cells than this along z step their full rows in runs
+(:func:`_slab_step_runs`), the others row by row (:func:`_slab_step`).  Measured on one
+thread of the 2-core VM: runs are 1.3x faster for the four-square grid (44 x 44 x 14),
+the two-row loop of :func:`_slab_step` 7 % faster at nz = 40 (200 x 200 x 40)."""
+
+LANE = 64
+"""Lanes of the reaction sum over runs of full rows: cell ``p = j nz + k`` of a slab adds
+to lane ``p mod LANE``.  A run loops over blocks of cells between multiples of ``LANE``,
+so each block writes consecutive lanes, which LLVM vectorises like the cells, and a run
+of short rows is one long loop instead of many short ones with scalar remainders."""
+
+
+@njit(cache=True)
+def _full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, b4, a5, b5,
+              reaction_code, rate, r_lane, u_flag):
+    """Cells ``p0 <= p < p1`` of the slab at flat index ``base``: a run of full rows.
+
+    In a full row (:func:`_slab_step`) the four side terms are plain differences; the
+    floor and ceiling terms are chosen by a select on ``z_wall[p]`` (bit 1: ``k = 0``,
+    bit 2: ``k = nz-1``; the z neighbour, in the row before or after, is read and
+    discarded: a full row is never the first or last of the array).  The reaction rates
+    go to ``r_lane[p mod LANE]``.  Returns the count of cells with ``|u| > u_flag``.
+    """
+    one = uint64(1)
+    over = 0
+    start = p0
+    while start < p1:
+        stop = min((start // LANE + 1) * LANE, p1)
+        q0 = start % LANE
+        for t in range(stop - start):
+            p = uint64(start + t)
+            c = base + p
+            w = z_wall[p]
+            uc = u_flat[c]
+            s = 0.0
+            s += u_flat[c - sx] - uc
+            s += u_flat[c + sx] - uc
+            s += u_flat[c - sy] - uc
+            s += u_flat[c + sy] - uc
+            dzm = u_flat[c - one] - uc
+            s += (a4 * uc + b4) if (w & 1) != 0 else dzm
+            dzp = u_flat[c + one] - uc
+            s += (a5 * uc + b5) if (w & 2) != 0 else dzp
+            over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate, u_new_flat,
+                                 c, r_lane, u_flag, q0 + t)
+        start = stop
+    return over
+
+
+@njit(cache=True)
+def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full_m, full_c,
+                    full_p, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, run_lane,
+                    u_flag):
+    """:func:`_slab_step` for short rows (``nz <`` :data:`RUNS_BELOW_NZ`).
+
+    Each run of consecutive full rows is one loop over its cells (:func:`_full_run`), its
+    reaction rates in ``run_lane`` (``(LANE,)``: cell ``p = j nz + k`` in lane
+    ``p mod LANE``, in increasing ``p``).  The other rows are those of
+    :func:`_slab_step`, the same code (a shared function that is not inlined costs the
+    masked rows 1.6x; inlined, LLVM vectorised both slab loops worse), their rates in
+    ``r_lane[k]``.  Returns the count of active cells with ``|u| > u_flag``.
+    """
+    zero = uint64(0)
+    one = uint64(1)
+    sx = uint64(ny * nz)
+    sy = uint64(nz)
+    wxm = i == 0
+    wxp = i == nx - 1
+    a0 = wall_a[0] - 1.0
+    a1 = wall_a[1] - 1.0
+    a2 = wall_a[2] - 1.0
+    a3 = wall_a[3] - 1.0
+    b0 = wall_b[0]
+    b1 = wall_b[1]
+    b2 = wall_b[2]
+    b3 = wall_b[3]
+    a4 = wall_a[4] - 1.0
+    a5 = wall_a[5] - 1.0
+    b4 = wall_b[4]
+    b5 = wall_b[5]
+    oxm = zero if wxm else sx
+    oxp = zero if wxp else sx
+    over = 0
+    j = 0
+    while j < ny:
+        full = False
+        if not (wxm or wxp or j == 0 or j == ny - 1):
+            full = (full_m[j] and full_p[j] and full_c[j - 1] and full_c[j]
+                    and full_c[j + 1])
+        if full:
+            j_end = j + 1
+            while (j_end < ny - 1 and full_m[j_end] and full_p[j_end]
+                   and full_c[j_end + 1]):
+                j_end += 1
+            over += _full_run(u_flat, u_new_flat, z_wall, uint64(i) * sx, j * nz,
+                              j_end * nz, sx, sy, inv_h2, dt, a4, b4, a5, b5, reaction_code,
+                              rate, run_lane, u_flag)
+            j = j_end
+            continue
+        wym = j == 0
+        wyp = j == ny - 1
+        oym = zero if wym else sy
+        oyp = zero if wyp else sy
+        base = uint64(i) * sx + uint64(j) * sy
+        j += 1
+        if not (wxm and wym) and not (wxp and wyp):
+            # not the first or last row of the array: one loop over all nz cells, the
+            # floor and ceiling terms chosen by a select (their z neighbour, in the row
+            # before or after, is read and discarded)
+            for k in range(nz):
+                c = base + uint64(k)
+                uc = u_flat[c]
+                s = 0.0
+                s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+                s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+                s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+                s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+                dzm = (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
+                s += (a4 * uc + b4) if k == 0 else dzm
+                dzp = (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
+                s += (a5 * uc + b5) if k == nz - 1 else dzp
+                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                     rate, u_new_flat, c, r_lane, u_flag, k)
+            continue
+        if not full:
+            for k in range(1, nz - 1):
+                c = base + uint64(k)
+                uc = u_flat[c]
+                s = 0.0
+                s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+                s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+                s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+                s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+                s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
+                s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
+                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                     rate, u_new_flat, c, r_lane, u_flag, k)
+        # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
+        for k in (0, nz - 1):
+            c = base + uint64(k)
+            uc = u_flat[c]
+            s = 0.0
+            s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+            s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+            s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+            s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+            if k == 0:
+                s += (wall_a[4] - 1.0) * uc + wall_b[4]
+            elif active_flat[c - one] != 0:
+                s += u_flat[c - one] - uc
+            if k == nz - 1:
+                s += (wall_a[5] - 1.0) * uc + wall_b[5]
+            elif active_flat[c + one] != 0:
+                s += u_flat[c + one] - uc
+            over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
+                                 u_new_flat, c, r_lane, u_flag, k)
+    return over
+
+
+
+
 @njit(cache=True)
 def _full_rows(active_flat, i, ny, nz, out):
     """``out[j]`` (``(ny,)`` bool) = the row ``(i, j, :)`` is all active."""
@@ -345,6 +507,41 @@ def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, in
     return over
 
 
+@njit(cache=True)
+def _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop, nx, ny, nz,
+                     inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag,
+                     partial_reaction):
+    """:func:`_chunk_step` for short rows (:func:`_slab_step_runs`): the cells of full rows
+    go to the second set of lanes ``run_lane`` (``(LANE,)``), whose sum in lane order is
+    added to the slab's ``k``-lane sum last."""
+    r_lane = np.empty(nz)
+    run_lane = np.empty(LANE)
+    full_m = np.zeros(ny, dtype=np.bool_)
+    full_c = np.zeros(ny, dtype=np.bool_)
+    full_p = np.zeros(ny, dtype=np.bool_)
+    if i_start > 0:
+        _full_rows(active_flat, i_start - 1, ny, nz, full_m)
+    _full_rows(active_flat, i_start, ny, nz, full_c)
+    over = 0
+    for i in range(i_start, i_stop):
+        if i + 1 < nx:
+            _full_rows(active_flat, i + 1, ny, nz, full_p)
+        r_lane[:] = 0.0
+        run_lane[:] = 0.0
+        over += _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full_m,
+                                full_c, full_p, inv_h2, dt, wall_a, wall_b, reaction_code,
+                                rate, r_lane, run_lane, u_flag)
+        r_sum = 0.0
+        for k in range(nz):
+            r_sum += r_lane[k]
+        r_runs = 0.0
+        for q in range(LANE):
+            r_runs += run_lane[q]
+        partial_reaction[i] = r_sum + r_runs
+        full_m, full_c, full_p = full_c, full_p, full_m
+    return over
+
+
 SLABS_PER_CHUNK = 4
 """x slabs per parallel work item of :func:`explicit_step` (results do not depend on it)."""
 
@@ -365,7 +562,8 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_
     Each cell gets the terms of :func:`_stencil_sum` in the same order, so ``u_new`` is the
     same, bit for bit (up to the sign of a zero), as ``u + dt (masked_laplacian + R)``.
     Row by row (:func:`_slab_step`): a branch-free loop over the contiguous axis that LLVM
-    vectorises, without the mask where the row and its neighbours are all solution.  The
+    vectorises, without the mask where the row and its neighbours are all solution; for
+    short rows the full ones in runs (:func:`_slab_step_runs`).  The
     parallel loop runs over fixed chunks of :data:`SLABS_PER_CHUNK` slabs
     (:func:`_chunk_step`).  Each slab's sum is reduced over ``k`` lanes in a fixed order
     that does not depend on the thread count, though it is not the cell order of a plain
@@ -379,12 +577,24 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_
     u_new_flat = u_new.reshape(n)
     n_chunks = (nx + SLABS_PER_CHUNK - 1) // SLABS_PER_CHUNK
     over = 0
-    for chunk in prange(n_chunks):
-        i_start = chunk * SLABS_PER_CHUNK
-        i_stop = min(i_start + SLABS_PER_CHUNK, nx)
-        over += _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz,
-                            inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag,
-                            partial_reaction)
+    if nz >= RUNS_BELOW_NZ:
+        for chunk in prange(n_chunks):
+            i_start = chunk * SLABS_PER_CHUNK
+            i_stop = min(i_start + SLABS_PER_CHUNK, nx)
+            over += _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz,
+                                inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag,
+                                partial_reaction)
+    else:
+        z_wall = np.zeros(ny * nz, dtype=np.uint8)  # per cell of a slab: 1 floor, 2 ceiling
+        for j in range(ny):
+            z_wall[j * nz] = 1
+            z_wall[j * nz + nz - 1] = 2
+        for chunk in prange(n_chunks):
+            i_start = chunk * SLABS_PER_CHUNK
+            i_stop = min(i_start + SLABS_PER_CHUNK, nx)
+            over += _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop,
+                                     nx, ny, nz, inv_h2, dt, wall_a, wall_b, reaction_code,
+                                     rate, u_flag, partial_reaction)
     return over
 
 

@@ -142,39 +142,60 @@ def test_active_sum_finite_is_active_sum_and_a_finiteness_check_of_every_cell():
         assert not active_sum_finite(v, active, out)
 
 
+def _full_rows_reference(active):
+    """``full[i, j]``: row ``(i, j, :)`` is off the x and y walls and it and its four
+    neighbour rows are all solution (the rows that skip the mask)."""
+    rows = active.astype(bool).all(axis=2)
+    full = np.zeros(rows.shape, dtype=bool)
+    full[1:-1, 1:-1] = (rows[1:-1, 1:-1] & rows[:-2, 1:-1] & rows[2:, 1:-1]
+                        & rows[1:-1, :-2] & rows[1:-1, 2:])
+    return full
+
+
 def _lane_order_sums(u, active, reaction_code, rate):
     """The per-slab sums of :func:`kernels.explicit_step` in its documented order.
 
     Per slab ``i``: for each ``k`` lane, ``R(u)`` summed over ``j`` in order (active cells,
-    ``0.0`` added for occupied ones), then the lanes summed over ``k`` in order.  Plain
-    Python floats, so the order is exactly this one.
+    ``0.0`` added for occupied ones), then the lanes summed over ``k`` in order.  With
+    ``nz < RUNS_BELOW_NZ`` the cells ``p = j nz + k`` of full rows go instead to lane
+    ``p mod LANE`` of a second set, in increasing ``p``, whose sum in lane order is added
+    last.  Plain Python floats, so the order is exactly this one.
     """
     r = ref.reaction_rate_reference(u, reaction_code, rate)
     nx, ny, nz = u.shape
+    runs = _full_rows_reference(active) & (nz < kernels.RUNS_BELOW_NZ)
     partial_r = np.empty(nx)
     for i in range(nx):
         r_lane = [0.0] * nz
+        run_lane = [0.0] * kernels.LANE
         for j in range(ny):
             for k in range(nz):
-                if active[i, j, k]:
-                    r_lane[k] += float(r[i, j, k])
+                x = float(r[i, j, k]) if active[i, j, k] else 0.0
+                if runs[i, j]:
+                    run_lane[(j * nz + k) % kernels.LANE] += x
                 else:
-                    r_lane[k] += 0.0
+                    r_lane[k] += x
         r_sum = 0.0
         for k in range(nz):
             r_sum += r_lane[k]
+        if nz < kernels.RUNS_BELOW_NZ:
+            r_runs = 0.0
+            for q in range(kernels.LANE):
+                r_runs += run_lane[q]
+            r_sum += r_runs
         partial_r[i] = r_sum
     return partial_r
 
 
-@pytest.mark.parametrize("shape", [(7, 8, 37), (6, 5, 3), (5, 9, 16)])
+@pytest.mark.parametrize("shape", [(7, 8, 37), (6, 5, 3), (5, 9, 16), (5, 6, 70), (6, 12, 9)])
 @pytest.mark.parametrize("walls", ["mixed", "general"])
 @pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 0.0), (2, 0.37)])
 def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_code, rate):
     # Grids of solution with three occupied cells, so that rows with a full
     # neighbourhood (the plain-difference path over the whole row, floor and ceiling cells
-    # included) sit next to masked rows; nz = 37 and 16 run the vectorised loop with a
-    # remainder.  Each cell adds the same terms in the same order as the reference, so
+    # included) sit next to masked rows; nz = 37 and 70 run row by row (one or two rows a
+    # loop), nz = 3, 9 and 16 in runs of full rows that cross the lane blocks of 64 cells.
+    # Each cell adds the same terms in the same order as the reference, so
     # u_new agrees exactly (array_equal: up to the sign of a zero, as the reference adds
     # 0.0 for an occupied neighbour); the sums are exact in the kernel's lane order.
     rng = np.random.default_rng(sum(shape) + 7 * reaction_code + (walls == "general"))
