@@ -51,11 +51,38 @@ def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, 
 
     ``counts[col]`` counts all crossings of a column; the first ``width`` are stored in
     ``zs`` (heights) and ``signs`` (+1 entering, -1 leaving), in triangle order.
+
+    The column range of a triangle comes from the nodes' ``x / h - 1/2`` (and y), taken
+    once per node: division and subtraction round monotonically, so the min over a
+    triangle's nodes is the same number as ``min(x) / h - 1/2``.  A triangle that covers
+    no column centre (most side faces) is dropped before anything else is computed.
     """
+    n_nodes = node_positions.shape[0]
+    grid_x = np.empty(n_nodes)
+    grid_y = np.empty(n_nodes)
+    for n in range(n_nodes):
+        grid_x[n] = node_positions[n, 0] / h - 0.5
+        grid_y[n] = node_positions[n, 1] / h - 0.5
+    i_last = i0 + ni - 1
+    j_last = j0 + nj - 1
     for t in range(triangles.shape[0]):
         a = triangles[t, 0]
         b = triangles[t, 1]
         c = triangles[t, 2]
+        gxa = grid_x[a]
+        gxb = grid_x[b]
+        gxc = grid_x[c]
+        lo_i = max(int(np.ceil(min(gxa, gxb, gxc))), i0)
+        hi_i = min(int(np.floor(max(gxa, gxb, gxc))), i_last)
+        if hi_i < lo_i:
+            continue
+        gya = grid_y[a]
+        gyb = grid_y[b]
+        gyc = grid_y[c]
+        lo_j = max(int(np.ceil(min(gya, gyb, gyc))), j0)
+        hi_j = min(int(np.floor(max(gya, gyb, gyc))), j_last)
+        if hi_j < lo_j:
+            continue
         ax = node_positions[a, 0]
         ay = node_positions[a, 1]
         bx = node_positions[b, 0]
@@ -69,10 +96,6 @@ def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, 
         if area2 < 0.0:  # make the xy triangle counter-clockwise
             bx, by, cx, cy = cx, cy, bx, by
             b, c = c, b
-        lo_i = max(int(np.ceil(min(ax, bx, cx) / h - 0.5)), i0)
-        hi_i = min(int(np.floor(max(ax, bx, cx) / h - 0.5)), i0 + ni - 1)
-        lo_j = max(int(np.ceil(min(ay, by, cy) / h - 0.5)), j0)
-        hi_j = min(int(np.floor(max(ay, by, cy) / h - 0.5)), j0 + nj - 1)
         area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
         for i in range(lo_i, hi_i + 1):
             px = (i + 0.5) * h
