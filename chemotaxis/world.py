@@ -214,12 +214,13 @@ class World:
         uncovered = np.empty(old_cells.size, dtype=np.bool_)
         n_covered, n_uncovered = relabel(self.labels, old_cells, old_start, new_cells,
                                          new_start, covered, uncovered)
+        changed = bool(n_covered.any() or n_uncovered.any())
         if handover and self._batch is not None:
-            if n_covered.any() or n_uncovered.any():
+            if changed:  # most steps move no surface across a cell centre
                 self._batch.handover(new_cells, new_start, covered, old_cells, old_start,
                                      uncovered, grid.u.reshape(-1), grid.h, grid.shape,
                                      self._cell_volume)
-            grid.mark_cells(new_cells[covered], old_cells[uncovered])
+                grid.mark_cells(new_cells[covered], old_cells[uncovered])
         elif handover:
             u_flat = grid.u.reshape(-1)
             for gi in np.flatnonzero(n_covered + n_uncovered):
@@ -227,7 +228,8 @@ class World:
                 c, d = old_start[gi], old_start[gi + 1]
                 self._handover(int(gi), new_cells[a:b][covered[a:b]],
                                old_cells[c:d][uncovered[c:d]], u_flat)
-            grid.mark_cells(new_cells[covered], old_cells[uncovered])
+            if changed:
+                grid.mark_cells(new_cells[covered], old_cells[uncovered])
         else:
             grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
         self._occupied_cells, self._occupied_start = new_cells, new_start
@@ -476,7 +478,10 @@ class World:
             self._step()
 
     def _largest_gel(self):
-        return max(g.mesh.n_elements for g in self.gels)
+        largest = getattr(self, "_largest_elements", None)
+        if largest is None:  # the gels of a world are fixed; their meshes too
+            largest = self._largest_elements = max(g.mesh.n_elements for g in self.gels)
+        return largest
 
     def _step(self):
         import time as _t
@@ -507,7 +512,7 @@ class World:
                 reaction_gels += s.gel.chemistry.last_reaction_change
         t2 = _t.perf_counter()
         if self.grid is not None:
-            cells = int(np.prod(self.grid.shape))
+            cells = self.grid.u.size
             if (cells >= PARALLEL_MIN_CELLS) == (self._largest_gel() >= PARALLEL_MIN_ELEMENTS):
                 # the grid wants the thread count the gels' block already set
                 self.grid.step(self.dt, step_index=self.step_count, time=self.time)

@@ -111,8 +111,7 @@ class SolutionGrid:
         self._loss = np.zeros(6)
         self.u = u0
 
-        self.last_wall_loss_by_face = dict.fromkeys(FACES, 0.0)
-        """Amount that left through each face in the last step (negative: entered)."""
+        self._last_loss = np.zeros(6)
         self.last_wall_loss = 0.0
         """Total amount that left through the walls in the last step."""
         self.last_reaction_amount = 0.0
@@ -252,8 +251,13 @@ class SolutionGrid:
             self._step_spectral(dt, step_index, time)
         self.steps_taken += 1
 
+    @property
+    def last_wall_loss_by_face(self) -> dict[str, float]:
+        """Amount that left through each face in the last step (negative: entered)."""
+        return {f: float(x) for f, x in zip(FACES, self._last_loss)}
+
     def _record(self, loss: np.ndarray, reaction_amount: float) -> None:
-        self.last_wall_loss_by_face = {f: float(x) for f, x in zip(FACES, loss)}
+        self._last_loss[:] = loss
         self.last_wall_loss = float(loss.sum())
         self.last_reaction_amount = float(reaction_amount)
         self.cumulative_wall_loss += self.last_wall_loss
