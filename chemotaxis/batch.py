@@ -16,7 +16,7 @@ iterations of the mechanical limits in lockstep (:meth:`GelBatch.mechanical_rate
 The topology is renumbered once into the stacks (element nodes, incidence, face
 neighbours, surface rows point into the stacked arrays).  Each batch kernel loops over
 the gels and, within a gel, runs the per-element (or per-node, per-face) code of the
-single-gel kernels (:func:`gels.mechanics.element_one`, :func:`gels.mechanics.gather_one`,
+single-gel kernels (:func:`gels.element_kernel.element_range`, :func:`gels.mechanics.gather_one`,
 :func:`gels.transport._transport_one`, :func:`chemotaxis.exchange.probe_stencils` and
 :func:`chemotaxis.exchange.solution_fluxes`, the reaction of
 :func:`gels.bz_reaction.reaction_on_amounts`), so results are bitwise those of the
@@ -48,7 +48,8 @@ from chemotaxis.exchange import (STATUS_BLOCKED, probe_stencils, solution_fluxes
 from gels.bz import BZChemistry
 from chemotaxis.state_checks import mechanics_ok
 from gels.bz_reaction import _ros2_safe_1, _rates1, amounts_state_ok
-from gels.mechanics import element_one, gather_one
+from gels.element_kernel import element_range
+from gels.mechanics import gather_one
 from gels.transport import _transport_one
 
 FLOOR_FREE, FLOOR_Z, FLOOR_ANCHORED = 0, 1, 2
@@ -130,14 +131,10 @@ def batch_velocity(node_start, element_start, node_positions, element_nodes, W, 
     """
     has_extra = extra_force.shape[0] > 0
     for g in prange(node_start.shape[0] - 1):
-        c = np.empty((8, 3))
-        k = c0v0[g] / 12.0
-        pf = pi_factor[g]
-        for m in range(element_start[g], element_start[g + 1]):
-            element_one(node_positions, element_nodes, m, c, True, W[m] * pf, pi_power,
-                        chi0[g], chi1[g], c0v0[g], phi0[g], k, face_area_vectors,
-                        element_volume, element_centroid, element_phi, element_pressure,
-                        element_min_jacobian, node_contrib)
+        element_range(node_positions, element_nodes, element_start[g], element_start[g + 1],
+                      W, pi_factor[g], pi_power, chi0[g], chi1[g], c0v0[g], phi0[g],
+                      face_area_vectors, element_volume, element_centroid, element_phi,
+                      element_pressure, element_min_jacobian, node_contrib)
         for n in range(node_start[g], node_start[g + 1]):
             gather_one(node_element_start, node_element, node_element_local, node_contrib,
                        element_phi, extra_force, has_extra, True, lambda0[g], phi0[g],
