@@ -124,12 +124,7 @@ def cells_inside_surface(node_positions, triangles, h, nx, ny, nz):
 
     The grid has cell centres at ``((i + 1/2) h, (j + 1/2) h, (k + 1/2) h)``.
     """
-    xmin = node_positions[:, 0].min()
-    xmax = node_positions[:, 0].max()
-    ymin = node_positions[:, 1].min()
-    ymax = node_positions[:, 1].max()
-    zmin = node_positions[:, 2].min()
-    zmax = node_positions[:, 2].max()
+    xmin, xmax, ymin, ymax, zmin, zmax = _extent(node_positions)
     i0 = max(int(np.ceil(xmin / h - 0.5)), 0)
     i1 = min(int(np.floor(xmax / h - 0.5)), nx - 1)
     j0 = max(int(np.ceil(ymin / h - 0.5)), 0)
@@ -210,16 +205,37 @@ def winding_number_reference(points, node_positions, triangles):
     return (2.0 * np.arctan2(num, den)).sum(axis=1) / (4.0 * np.pi)
 
 
+@njit(cache=True, inline="always")
+def _extent(node_positions):
+    """``(xmin, xmax, ymin, ymax, zmin, zmax)`` of the nodes, in one pass (a column
+    reduction per coordinate walks the strided array six times)."""
+    xmin = xmax = node_positions[0, 0]
+    ymin = ymax = node_positions[0, 1]
+    zmin = zmax = node_positions[0, 2]
+    for n in range(1, node_positions.shape[0]):
+        x = node_positions[n, 0]
+        y = node_positions[n, 1]
+        z = node_positions[n, 2]
+        xmin = min(xmin, x)
+        xmax = max(xmax, x)
+        ymin = min(ymin, y)
+        ymax = max(ymax, y)
+        zmin = min(zmin, z)
+        zmax = max(zmax, z)
+    return xmin, xmax, ymin, ymax, zmin, zmax
+
+
 @njit(cache=True)
 def _box_cells(node_positions, h, nx, ny, nz):
     """Cells of the grid box around ``node_positions`` that :func:`cells_inside_surface`
     may return (an upper bound of its count)."""
-    i0 = max(int(np.ceil(node_positions[:, 0].min() / h - 0.5)), 0)
-    i1 = min(int(np.floor(node_positions[:, 0].max() / h - 0.5)), nx - 1)
-    j0 = max(int(np.ceil(node_positions[:, 1].min() / h - 0.5)), 0)
-    j1 = min(int(np.floor(node_positions[:, 1].max() / h - 0.5)), ny - 1)
-    k0 = max(int(np.ceil(node_positions[:, 2].min() / h - 0.5)), 0)
-    k1 = min(int(np.floor(node_positions[:, 2].max() / h - 0.5)), nz - 1)
+    xmin, xmax, ymin, ymax, zmin, zmax = _extent(node_positions)
+    i0 = max(int(np.ceil(xmin / h - 0.5)), 0)
+    i1 = min(int(np.floor(xmax / h - 0.5)), nx - 1)
+    j0 = max(int(np.ceil(ymin / h - 0.5)), 0)
+    j1 = min(int(np.floor(ymax / h - 0.5)), ny - 1)
+    k0 = max(int(np.ceil(zmin / h - 0.5)), 0)
+    k1 = min(int(np.floor(zmax / h - 0.5)), nz - 1)
     if i1 < i0 or j1 < j0 or k1 < k0:
         return 0
     return (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1)
