@@ -263,32 +263,35 @@ class SolutionGrid:
         self.cumulative_wall_loss += self.last_wall_loss
         self.cumulative_reaction_amount += self.last_reaction_amount
 
-    def _u_flag(self, dt: float) -> float:
-        """The largest ``|u|`` at which ``dt`` is surely within the explicit limit.
+    def _r_flag(self, dt: float) -> float:
+        """The reaction rate at or below which a cell may break the explicit limit.
 
         The limit ``2 / (12/h^2 + 2 max|u|)`` of disproportionation is broken only where
-        ``|u| > (1 + slack)/dt - 6/h^2``; the flag sits below that by ``1e-9`` of the first
-        term, which covers the rounding of the limit's own formula, so a step with no cell
-        above the flag passes the exact test.  A negative flag (dt beyond ``h^2/6`` alone)
-        means the exact test runs every step.  Other reactions have a stiffness that does
-        not depend on u: no cell is flagged (inf).
+        ``|u| > (1 + slack)/dt - 6/h^2``; the flag ``F`` sits below that by ``1e-9`` of
+        the first term, which covers the rounding of the limit's own formula, and the
+        kernel flags the cells with ``R(u) = -u^2 <= -F^2`` (every cell with ``|u| > F``
+        among them, as squaring rounds monotonically), so a step with no cell flagged
+        passes the exact test.  ``F < 0`` (dt beyond ``h^2/6`` alone) means the exact test
+        runs every step.  Other reactions have a stiffness that does not depend on u:
+        nothing is flagged (-inf).
         """
         if self.reaction.name != "disproportionation":
-            return math.inf
+            return -math.inf
         first = (1.0 + DT_LIMIT_SLACK) / dt
         flag = first - 6.0 * self._inv_h2 - 1e-9 * first
-        return flag if flag >= 0.0 else -1.0
+        return -(flag * flag) if flag >= 0.0 else math.nan
 
     def _step_explicit(self, dt: float, step_index, time) -> None:
         u, u_new = self._u, self._u_next
-        u_flag = self._u_flag(dt)
+        r_flag = self._r_flag(dt)
         over = kernels.explicit_step(u, self._active, self._inv_h2, dt, self._wall_a,
                                      self._wall_b, self.reaction.code, self.reaction.rate,
-                                     u_flag, u_new, self._partial_a)
-        if over > 0 or u_flag < 0.0 or u_flag == math.inf:
-            # the exact test, on max|u| of the input (only where a cell is above the flag)
+                                     r_flag, u_new, self._partial_a)
+        dispro = self.reaction.name == "disproportionation"
+        if over > 0 or math.isnan(r_flag) or not dispro:
+            # the exact test, on max|u| of the input (only where a cell is flagged)
             absmax = 0.0
-            if u_flag != math.inf:
+            if dispro:
                 kernels.active_absmax(u, self._active, self._partial_b)  # keeps _partial_a
                 absmax = float(self._partial_b.max())
             limit = 2.0 / (12.0 * self._inv_h2 + self.reaction.stiffness(absmax))

@@ -98,20 +98,20 @@ def masked_laplacian(u, active, inv_h2, wall_a, wall_b, out):
 
 @njit(cache=True, inline="always")
 def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, c, r_lane,
-                 u_flag, k):
+                 r_flag, k):
     """Last part of one cell of :func:`explicit_step`, branch-free (selects only).
 
     ``s`` is the cell's neighbour sum (:func:`_stencil_sum`).  Writes
     ``u_new_flat[c] = uc + dt (s inv_h2 + R(uc))``, or ``uc`` if the cell is occupied, and
     for an active cell adds ``R(uc)`` to ``r_lane[k]``.  Returns 1 if the cell is active
-    and ``|uc| > u_flag``, else 0 (a NaN is never above), so the caller counts such cells
-    in an integer sum, which LLVM vectorises without reordering anything that rounds.
+    and ``R(uc) <= r_flag``, else 0 (a NaN never is), so the caller counts such cells in
+    an integer sum, which LLVM vectorises without reordering anything that rounds.
     """
     r = _reaction_rate(uc, reaction_code, rate)
     un = uc + dt * (s * inv_h2 + r)
     u_new_flat[c] = un if is_active else uc
     r_lane[k] += r if is_active else 0.0
-    return 1 if (is_active and abs(uc) > u_flag) else 0
+    return 1 if (is_active and r <= r_flag) else 0
 
 
 @njit(cache=True, inline="always")
@@ -138,9 +138,57 @@ def _face_term(u_flat, active_flat, c, off_down, off_up, uc, at_wall, am1, b):
     return (am1 * uc + b) if at_wall else d
 
 
+@njit(cache=True, inline="always")
+def _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4, a5, b5, square,
+                   reaction_code, rate, r_lane, r_flag):
+    """Rows ``j`` and ``j+1`` (flat start ``base`` and ``base + sy``), both full, in one loop
+    over ``k`` (see :func:`_slab_step`): ``u_flat[c0 + sy]`` is ``uc1`` and
+    ``u_flat[c1 - sy]`` is ``uc0``, read once.  ``square`` (a constant at each call site)
+    takes the reaction as ``(-u) u``, the product :func:`_reaction_rate` forms for code 1,
+    so that loop has no select on the code.  Returns the count of ``R(u) <= r_flag``."""
+    one = uint64(1)
+    over = 0
+    base1 = base + sy
+    for k in range(nz):
+        kk = uint64(k)
+        c0 = base + kk
+        c1 = base1 + kk
+        uc0 = u_flat[c0]
+        uc1 = u_flat[c1]
+        s0 = 0.0
+        s0 += u_flat[c0 - sx] - uc0
+        s0 += u_flat[c0 + sx] - uc0
+        s0 += u_flat[c0 - sy] - uc0
+        s0 += uc1 - uc0
+        d0m = u_flat[c0 - one] - uc0
+        s0 += (a4 * uc0 + b4) if k == 0 else d0m
+        d0p = u_flat[c0 + one] - uc0
+        s0 += (a5 * uc0 + b5) if k == nz - 1 else d0p
+        s1 = 0.0
+        s1 += u_flat[c1 - sx] - uc1
+        s1 += u_flat[c1 + sx] - uc1
+        s1 += uc0 - uc1
+        s1 += u_flat[c1 + sy] - uc1
+        d1m = u_flat[c1 - one] - uc1
+        s1 += (a4 * uc1 + b4) if k == 0 else d1m
+        d1p = u_flat[c1 + one] - uc1
+        s1 += (a5 * uc1 + b5) if k == nz - 1 else d1p
+        if square:
+            r0 = (-uc0) * uc0
+            r1 = (-uc1) * uc1
+        else:
+            r0 = _reaction_rate(uc0, reaction_code, rate)
+            r1 = _reaction_rate(uc1, reaction_code, rate)
+        u_new_flat[c0] = uc0 + dt * (s0 * inv_h2 + r0)
+        u_new_flat[c1] = uc1 + dt * (s1 * inv_h2 + r1)
+        r_lane[k] = (r_lane[k] + r0) + r1
+        over += (1 if r0 <= r_flag else 0) + (1 if r1 <= r_flag else 0)
+    return over
+
+
 @njit(cache=True)
 def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, full_p,
-               inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, u_flag):
+               inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, r_flag):
     """Explicit update of the ``ny`` rows ``(i, j, :)`` of x slab ``i`` (row start ``base``).
 
     Flat C-order indices, unsigned (so numba adds no negative-index wraparound and LLVM
@@ -160,7 +208,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     the terms of :func:`_stencil_sum` in its order x-, x+, y-, y+, z-, z+.  ``full_m``,
     ``full_c``, ``full_p``: the row-is-full flags (``(ny,)``) of the slabs ``i-1``, ``i``,
     ``i+1``; the cells' reaction rates go to the lanes ``r_lane`` (``(nz,)``, see
-    :func:`_finish_cell`).  Returns the number of active cells with ``|u| > u_flag``.
+    :func:`_finish_cell`).  Returns the number of active cells with ``R(u) <= r_flag``.
     """
     zero = uint64(0)
     one = uint64(1)
@@ -195,38 +243,14 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
         base = uint64(i) * sx + uint64(j) * sy
         if (full and nz >= 2 and j + 2 < ny and full_m[j + 1] and full_p[j + 1]
                 and full_c[j + 2]):
-            # rows j and j+1 both full: u_flat[c0 + sy] is uc1, u_flat[c1 - sy] is uc0
-            base1 = base + sy
-            for k in range(nz):
-                kk = uint64(k)
-                c0 = base + kk
-                c1 = base1 + kk
-                uc0 = u_flat[c0]
-                uc1 = u_flat[c1]
-                s0 = 0.0
-                s0 += u_flat[c0 - sx] - uc0
-                s0 += u_flat[c0 + sx] - uc0
-                s0 += u_flat[c0 - sy] - uc0
-                s0 += uc1 - uc0
-                d0m = u_flat[c0 - one] - uc0
-                s0 += (a4 * uc0 + b4) if k == 0 else d0m
-                d0p = u_flat[c0 + one] - uc0
-                s0 += (a5 * uc0 + b5) if k == nz - 1 else d0p
-                s1 = 0.0
-                s1 += u_flat[c1 - sx] - uc1
-                s1 += u_flat[c1 + sx] - uc1
-                s1 += uc0 - uc1
-                s1 += u_flat[c1 + sy] - uc1
-                d1m = u_flat[c1 - one] - uc1
-                s1 += (a4 * uc1 + b4) if k == 0 else d1m
-                d1p = u_flat[c1 + one] - uc1
-                s1 += (a5 * uc1 + b5) if k == nz - 1 else d1p
-                r0 = _reaction_rate(uc0, reaction_code, rate)
-                r1 = _reaction_rate(uc1, reaction_code, rate)
-                u_new_flat[c0] = uc0 + dt * (s0 * inv_h2 + r0)
-                u_new_flat[c1] = uc1 + dt * (s1 * inv_h2 + r1)
-                r_lane[k] = (r_lane[k] + r0) + r1
-                over += (1 if abs(uc0) > u_flag else 0) + (1 if abs(uc1) > u_flag else 0)
+            # rows j and j+1 both full; the loop compiled twice, once for -u^2 (the
+            # reaction of every shipped scene: a select on the code per cell costs it 10 %)
+            if reaction_code == 1:
+                over += _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4,
+                                       a5, b5, True, reaction_code, rate, r_lane, r_flag)
+            else:
+                over += _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4,
+                                       a5, b5, False, reaction_code, rate, r_lane, r_flag)
             done = True
             continue
         oxm = zero if wxm else sx
@@ -247,7 +271,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 dzp = u_flat[c + one] - uc
                 s += (a5 * uc + b5) if k == nz - 1 else dzp
                 over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate,
-                                     u_new_flat, c, r_lane, u_flag, k)
+                                     u_new_flat, c, r_lane, r_flag, k)
             continue
         if not (wxm and wym) and not (wxp and wyp):
             # not the first or last row of the array: one loop over all nz cells, the
@@ -266,7 +290,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 dzp = (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
                 s += (a5 * uc + b5) if k == nz - 1 else dzp
                 over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, u_flag, k)
+                                     rate, u_new_flat, c, r_lane, r_flag, k)
             continue
         if not full:
             for k in range(1, nz - 1):
@@ -280,7 +304,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
                 s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
                 over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, u_flag, k)
+                                     rate, u_new_flat, c, r_lane, r_flag, k)
         # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
         for k in (0, nz - 1):
             c = base + uint64(k)
@@ -299,7 +323,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
             elif active_flat[c + one] != 0:
                 s += u_flat[c + one] - uc
             over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
-                                 u_new_flat, c, r_lane, u_flag, k)
+                                 u_new_flat, c, r_lane, r_flag, k)
     return over
 
 
@@ -318,14 +342,14 @@ of short rows is one long loop instead of many short ones with scalar remainders
 
 @njit(cache=True)
 def _full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, b4, a5, b5,
-              reaction_code, rate, r_lane, u_flag):
+              reaction_code, rate, r_lane, r_flag):
     """Cells ``p0 <= p < p1`` of the slab at flat index ``base``: a run of full rows.
 
     In a full row (:func:`_slab_step`) the four side terms are plain differences; the
     floor and ceiling terms are chosen by a select on ``z_wall[p]`` (bit 1: ``k = 0``,
     bit 2: ``k = nz-1``; the z neighbour, in the row before or after, is read and
     discarded: a full row is never the first or last of the array).  The reaction rates
-    go to ``r_lane[p mod LANE]``.  Returns the count of cells with ``|u| > u_flag``.
+    go to ``r_lane[p mod LANE]``.  Returns the count of cells with ``R(u) <= r_flag``.
     """
     one = uint64(1)
     over = 0
@@ -348,7 +372,7 @@ def _full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, 
             dzp = u_flat[c + one] - uc
             s += (a5 * uc + b5) if (w & 2) != 0 else dzp
             over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate, u_new_flat,
-                                 c, r_lane, u_flag, q0 + t)
+                                 c, r_lane, r_flag, q0 + t)
         start = stop
     return over
 
@@ -356,7 +380,7 @@ def _full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, 
 @njit(cache=True)
 def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full_m, full_c,
                     full_p, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane, run_lane,
-                    u_flag):
+                    r_flag):
     """:func:`_slab_step` for short rows (``nz <`` :data:`RUNS_BELOW_NZ`).
 
     Each run of consecutive full rows is one loop over its cells (:func:`_full_run`), its
@@ -364,7 +388,7 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
     ``p mod LANE``, in increasing ``p``).  The other rows are those of
     :func:`_slab_step`, the same code (a shared function that is not inlined costs the
     masked rows 1.6x; inlined, LLVM vectorised both slab loops worse), their rates in
-    ``r_lane[k]``.  Returns the count of active cells with ``|u| > u_flag``.
+    ``r_lane[k]``.  Returns the count of active cells with ``R(u) <= r_flag``.
     """
     zero = uint64(0)
     one = uint64(1)
@@ -400,7 +424,7 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
                 j_end += 1
             over += _full_run(u_flat, u_new_flat, z_wall, uint64(i) * sx, j * nz,
                               j_end * nz, sx, sy, inv_h2, dt, a4, b4, a5, b5, reaction_code,
-                              rate, run_lane, u_flag)
+                              rate, run_lane, r_flag)
             j = j_end
             continue
         wym = j == 0
@@ -426,7 +450,7 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
                 dzp = (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
                 s += (a5 * uc + b5) if k == nz - 1 else dzp
                 over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, u_flag, k)
+                                     rate, u_new_flat, c, r_lane, r_flag, k)
             continue
         if not full:
             for k in range(1, nz - 1):
@@ -440,7 +464,7 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
                 s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
                 s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
                 over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, u_flag, k)
+                                     rate, u_new_flat, c, r_lane, r_flag, k)
         # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
         for k in (0, nz - 1):
             c = base + uint64(k)
@@ -459,7 +483,7 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
             elif active_flat[c + one] != 0:
                 s += u_flat[c + one] - uc
             over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
-                                 u_new_flat, c, r_lane, u_flag, k)
+                                 u_new_flat, c, r_lane, r_flag, k)
     return over
 
 
@@ -475,14 +499,14 @@ def _full_rows(active_flat, i, ny, nz, out):
 
 @njit(cache=True)
 def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, inv_h2, dt,
-                wall_a, wall_b, reaction_code, rate, u_flag, partial_reaction):
+                wall_a, wall_b, reaction_code, rate, r_flag, partial_reaction):
     """The x slabs ``i_start <= i < i_stop`` in order, each with its own sum.
 
     Keeps the row-is-full flags of the slabs ``i-1``, ``i``, ``i+1`` (:func:`_full_rows`)
     as a sliding window, so the mask is scanned about once per step.  Per slab, the
     reaction rates of its active cells are summed per ``k`` lane (``(nz,)``, over ``j`` in
     order) and then over ``k`` in order into ``partial_reaction[i]``.  Returns the number
-    of active cells with ``|u| > u_flag`` in the chunk.
+    of active cells with ``R(u) <= r_flag`` in the chunk.
     """
     r_lane = np.empty(nz)
     full_m = np.zeros(ny, dtype=np.bool_)
@@ -498,7 +522,7 @@ def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, in
         r_lane[:] = 0.0
         over += _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c,
                            full_p, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane,
-                           u_flag)
+                           r_flag)
         r_sum = 0.0
         for k in range(nz):
             r_sum += r_lane[k]
@@ -509,7 +533,7 @@ def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, in
 
 @njit(cache=True)
 def _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop, nx, ny, nz,
-                     inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag,
+                     inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_flag,
                      partial_reaction):
     """:func:`_chunk_step` for short rows (:func:`_slab_step_runs`): the cells of full rows
     go to the second set of lanes ``run_lane`` (``(LANE,)``), whose sum in lane order is
@@ -530,7 +554,7 @@ def _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop, n
         run_lane[:] = 0.0
         over += _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full_m,
                                 full_c, full_p, inv_h2, dt, wall_a, wall_b, reaction_code,
-                                rate, r_lane, run_lane, u_flag)
+                                rate, r_lane, run_lane, r_flag)
         r_sum = 0.0
         for k in range(nz):
             r_sum += r_lane[k]
@@ -547,17 +571,18 @@ SLABS_PER_CHUNK = 4
 
 
 @njit(cache=True, parallel=True)
-def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag, u_new,
+def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_flag, u_new,
                   partial_reaction):
     """One explicit Euler step ``u_new = u + dt (lap u + R(u))`` on active cells.
 
     Occupied cells are copied unchanged.  Per x slab ``i`` it also writes
     ``partial_reaction[i] = sum R(u)`` over the active cells of the input (``(nx,)``), for
-    the reaction budget, and it returns the number of active cells with ``|u| > u_flag``,
-    for the stability limit: the caller sets ``u_flag`` to the largest ``|u|`` its ``dt``
-    allows and looks at the cells only when one is above (:meth:`SolutionGrid.step`).  An
-    integer count vectorises as a plain sum; a running max of ``|u|`` per lane, which
-    this kernel kept before, cost 8-10 % of the step.
+    the reaction budget, and it returns the number of active cells with ``R(u) <= r_flag``,
+    for the stability limit: for ``R = -u^2`` the caller sets ``r_flag = -F^2``, ``F`` the
+    largest ``|u|`` its ``dt`` allows, and looks at the cells only when one is flagged
+    (:meth:`SolutionGrid.step`).  An integer count vectorises as a plain sum and the
+    compare reuses ``R``; a running max of ``|u|`` per lane, which this kernel kept
+    before, cost 8-10 % of the step.
 
     Each cell gets the terms of :func:`_stencil_sum` in the same order, so ``u_new`` is the
     same, bit for bit (up to the sign of a zero), as ``u + dt (masked_laplacian + R)``.
@@ -567,8 +592,10 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_
     parallel loop runs over fixed chunks of :data:`SLABS_PER_CHUNK` slabs
     (:func:`_chunk_step`).  Each slab's sum is reduced over ``k`` lanes in a fixed order
     that does not depend on the thread count, though it is not the cell order of a plain
-    loop (the last bits of ``partial_reaction`` differ from it).  Specialising the loops on
-    the reaction code gained nothing measurable and tripled the compile time.
+    loop (the last bits of ``partial_reaction`` differ from it).  Only the two-row loop,
+    the bulk of a large grid, is compiled apart for ``-u^2`` (:func:`_two_full_rows`,
+    8-15 % faster); specialising every loop on the reaction code tripled the compile
+    time.
     """
     nx, ny, nz = u.shape
     n = nx * ny * nz
@@ -582,7 +609,7 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_
             i_start = chunk * SLABS_PER_CHUNK
             i_stop = min(i_start + SLABS_PER_CHUNK, nx)
             over += _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz,
-                                inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_flag,
+                                inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_flag,
                                 partial_reaction)
     else:
         z_wall = np.zeros(ny * nz, dtype=np.uint8)  # per cell of a slab: 1 floor, 2 ceiling
@@ -594,7 +621,7 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, u_
             i_stop = min(i_start + SLABS_PER_CHUNK, nx)
             over += _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop,
                                      nx, ny, nz, inv_h2, dt, wall_a, wall_b, reaction_code,
-                                     rate, u_flag, partial_reaction)
+                                     rate, r_flag, partial_reaction)
     return over
 
 

@@ -46,15 +46,18 @@ def test_explicit_step_kernel_matches_reference(reaction_code, rate):
     inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
     u_new = np.empty_like(u)
     partial_r = np.empty(u.shape[0])
-    flag = float(np.median(np.abs(u)))
+    r = ref.reaction_rate_reference(u, reaction_code, rate)
+    flag = float(np.median(r))
     over = kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate,
                                  flag, u_new, partial_r)
     exp_u, exp_r, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
                                                   reaction_code, rate)
     assert _close(u_new, exp_u)
     assert abs(partial_r.sum() - exp_r) <= RTOL * max(abs(exp_r), np.abs(u).max() ** 2)
-    expected_over = int(np.count_nonzero(np.abs(u[active != 0]) > flag))
-    assert over == expected_over and 0 < over < active.sum()
+    expected_over = int(np.count_nonzero(r[active != 0] <= flag))
+    assert over == expected_over
+    if reaction_code != 0:  # R = 0 everywhere for code 0: all or none are flagged
+        assert 0 < over < active.sum()
     assert np.array_equal(u_new[active == 0], u[active == 0])
 
 
@@ -106,8 +109,8 @@ def test_explicit_step_is_independent_of_thread_count():
         numba.set_num_threads(n_threads)
         u_new = np.empty_like(u)
         pr = np.empty(16)
-        over = kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 0.0, 0.5, u_new,
-                                     pr)
+        over = kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 0.0, -0.25,
+                                     u_new, pr)
         results.append((u_new, pr.sum(), over))
     numba.set_num_threads(n_max)
     for u_new, r, over in results[1:]:
@@ -212,7 +215,8 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
     u_new = np.empty_like(u)
     partial_r = np.empty(shape[0])
-    flag = 0.5  # about half the cells are above (u ~ N(0.5, 1)); a NaN never is
+    r = ref.reaction_rate_reference(u, reaction_code, rate)
+    flag = float(np.nanmedian(r))  # about half the cells are flagged; a NaN never is
     over = kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate,
                                  flag, u_new, partial_r)
     exp_u, _, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
@@ -221,4 +225,4 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     assert np.array_equal(u_new, exp_u, equal_nan=True)
     assert np.array_equal(partial_r, exp_r, equal_nan=True)
     with np.errstate(invalid="ignore"):
-        assert over == np.count_nonzero((np.abs(u) > flag) & (active != 0))
+        assert over == np.count_nonzero((r <= flag) & (active != 0))
