@@ -386,8 +386,9 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
     Each run of consecutive full rows is one loop over its cells (:func:`_full_run`), its
     reaction rates in ``run_lane`` (``(LANE,)``: cell ``p = j nz + k`` in lane
     ``p mod LANE``, in increasing ``p``).  The other rows are those of
-    :func:`_slab_step`, the same code (a shared function that is not inlined costs the
-    masked rows 1.6x; inlined, LLVM vectorised both slab loops worse), their rates in
+    :func:`_slab_step`, the same code written twice: a shared function that is not
+    inlined costs the masked rows 1.6x, and inlined (``inline="always"``) it made the
+    whole kernel 10 % slower, on the big grid too (measured), their rates in
     ``r_lane[k]``.  Returns the count of active cells with ``R(u) <= r_flag``.
     """
     zero = uint64(0)
