@@ -9,7 +9,9 @@ and with the memory-bandwidth bound, a plain copy of an array of the grid's size
 writes u_new).  Each figure is the median of several timed runs after a warm-up
 (the threaded step and the copy: 15 runs each, taken in turns, so that their ratio
 sees the same machine); the load average is printed because other processes on the
-machine distort it.
+machine distort it.  ``kernel`` is :func:`solution_field.kernels.explicit_step` alone on
+fixed arrays (the step also checks the limit, sums the wall loss and swaps its arrays),
+timed in the same turns.
 
     python -m experiments.bench_solution
 """
@@ -23,7 +25,7 @@ import time
 import numba
 import numpy as np
 
-from solution_field import SolutionGrid
+from solution_field import SolutionGrid, kernels
 from solution_field import reference
 
 
@@ -65,7 +67,8 @@ def main(shapes=((100, 100, 30), (200, 200, 40))):
     print(f"solution step (diffusion + -u^2 + walls), numba {numba.__version__}, "
           f"{os.cpu_count()} cpus, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     print(f"{'grid':>14} {'cells':>9} {'numpy ref':>11} {'numba 1':>9} "
-          f"{'numba %d' % threads:>9} {'copy':>7} {'% copy':>7}   (1e9 cell-steps/s)")
+          f"{'numba %d' % threads:>9} {'kernel %d' % threads:>9} {'copy':>7} {'% copy':>7} "
+          f"{'kernel':>7}   (1e9 cell-steps/s)")
     rows = []
     for shape in shapes:
         grid = SolutionGrid(shape, 1.0)
@@ -81,17 +84,29 @@ def main(shapes=((100, 100, 30), (200, 200, 40))):
             reference.explicit_step_reference(u, active, 1.0, dt, a, b, grid.reaction.code,
                                               grid.reaction.rate)
 
+        u_next = np.empty_like(u)
+        partial = np.empty(shape[0])
+        r_flag = grid._r_flag(dt)
+
+        def kernel_alone():  # the compiled step without the grid's bookkeeping around it
+            kernels.explicit_step(u, active, 1.0, dt, a, b, grid.reaction.code,
+                                  grid.reaction.rate, r_flag, u_next, partial)
+
         n = int(np.prod(shape))
         t_np = _time(numpy_step, 0.3, 3)
         numba.set_num_threads(1)
         t1 = _time(lambda: grid.step(dt))
         numba.set_num_threads(threads)
-        tn, t_copy = _time_interleaved([lambda: grid.step(dt), lambda: np.copyto(u_copy, u)])
+        tn, tk, t_copy = _time_interleaved([lambda: grid.step(dt), kernel_alone,
+                                            lambda: np.copyto(u_copy, u)])
         print(f"{str(shape):>14} {n:>9d} {n / t_np / 1e9:11.3f} {n / t1 / 1e9:9.3f} "
-              f"{n / tn / 1e9:9.3f} {n / t_copy / 1e9:7.3f} {100 * t_copy / tn:6.0f}%")
+              f"{n / tn / 1e9:9.3f} {n / tk / 1e9:9.3f} {n / t_copy / 1e9:7.3f} "
+              f"{100 * t_copy / tn:6.0f}% {100 * t_copy / tk:6.0f}%")
         rows.append({"grid": list(shape), "cells": n, "numpy_cell_steps_per_s": n / t_np,
                      "numba_1_thread": n / t1, f"numba_{threads}_threads": n / tn,
-                     "copy_cells_per_s": n / t_copy, "fraction_of_copy_bound": t_copy / tn})
+                     f"kernel_alone_{threads}_threads": n / tk,
+                     "copy_cells_per_s": n / t_copy, "fraction_of_copy_bound": t_copy / tn,
+                     "kernel_fraction_of_copy_bound": t_copy / tk})
     return rows
 
 
