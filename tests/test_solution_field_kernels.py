@@ -191,7 +191,7 @@ def _lane_order_sums(u, active, reaction_code, rate):
 
 
 @pytest.mark.parametrize("shape", [(7, 8, 37), (6, 5, 3), (5, 9, 16), (5, 6, 70), (6, 12, 9)])
-@pytest.mark.parametrize("walls", ["mixed", "general"])
+@pytest.mark.parametrize("walls", ["default", "mixed", "general"])
 @pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 0.0), (2, 0.37)])
 def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_code, rate):
     # Grids of solution with three occupied cells, so that rows with a full
@@ -205,7 +205,12 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     u = rng.normal(size=shape) + 0.5
     active = np.ones(shape, dtype=np.uint8)
     active.flat[rng.choice(active.size, 3, replace=False)] = 0
-    if walls == "mixed":  # no-flux, u = 0 and fixed non-zero values, each kind on some face
+    if walls == "default":  # u = 0 on the sides, no flux through floor and ceiling; and
+        # an infinite floor cell, NaN in the reference (0 inf) and in the kernel alike
+        wall_a = np.array([-1.0, -1.0, -1.0, -1.0, 1.0, 1.0])
+        wall_b = np.zeros(6)
+        u[shape[0] // 2, shape[1] // 2, 0] = np.inf
+    elif walls == "mixed":  # no-flux, u = 0 and fixed non-zero values, each kind on some face
         wall_a = np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
         wall_b = np.array([0.0, 0.0, 1.3, -0.4, 0.0, 2.2])
     else:  # arbitrary ghost coefficients, every face; and a NaN, which the max skips
@@ -219,8 +224,9 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     flag = float(np.nanmedian(r))  # about half the cells are flagged; a NaN never is
     over = kernels.explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate,
                                  flag, u_new, partial_r)
-    exp_u, _, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
-                                              reaction_code, rate)
+    with np.errstate(invalid="ignore"):  # the infinite cell: 0 inf and inf - inf
+        exp_u, _, _ = ref.explicit_step_reference(u, active, inv_h2, dt, wall_a, wall_b,
+                                                  reaction_code, rate)
     exp_r = _lane_order_sums(u, active, reaction_code, rate)
     assert np.array_equal(u_new, exp_u, equal_nan=True)
     assert np.array_equal(partial_r, exp_r, equal_nan=True)
