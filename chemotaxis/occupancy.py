@@ -208,20 +208,32 @@ def winding_number_reference(points, node_positions, triangles):
 @njit(cache=True, inline="always")
 def _extent(node_positions):
     """``(xmin, xmax, ymin, ymax, zmin, zmax)`` of the nodes, in one pass (a column
-    reduction per coordinate walks the strided array six times)."""
+    reduction per coordinate walks the strided array six times).  A NaN coordinate makes
+    that axis NaN, as numpy's ``min`` and ``max`` do, so a gel with a NaN node covers no
+    cell (the next check stops the run)."""
     xmin = xmax = node_positions[0, 0]
     ymin = ymax = node_positions[0, 1]
     zmin = zmax = node_positions[0, 2]
-    for n in range(1, node_positions.shape[0]):
+    nan_x = nan_y = nan_z = False
+    for n in range(node_positions.shape[0]):
         x = node_positions[n, 0]
         y = node_positions[n, 1]
         z = node_positions[n, 2]
+        nan_x |= x != x
+        nan_y |= y != y
+        nan_z |= z != z
         xmin = min(xmin, x)
         xmax = max(xmax, x)
         ymin = min(ymin, y)
         ymax = max(ymax, y)
         zmin = min(zmin, z)
         zmax = max(zmax, z)
+    if nan_x:
+        xmin = xmax = np.nan
+    if nan_y:
+        ymin = ymax = np.nan
+    if nan_z:
+        zmin = zmax = np.nan
     return xmin, xmax, ymin, ymax, zmin, zmax
 
 

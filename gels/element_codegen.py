@@ -7,8 +7,8 @@
 and walks the tables of :mod:`gels.mesh` (faces, partners, node faces) in loops: the
 readable form.  The generated kernel does the same arithmetic, term by term in the same
 order, with the corners in 24 scalar locals and the tables written into the code, so
-LLVM keeps the corners in registers.  Measured on the four-square gels (864 elements,
-one thread): 101 us against 78 us per pass over the elements.  The tests compare the two
+LLVM keeps the corners in registers.  Measured once, when written, on the four-square
+gels (864 elements, one thread): 101 us against 78 us per pass over the elements.  The tests compare the two
 to the last bit and check that the file is the one this script writes.
 """
 

@@ -171,7 +171,7 @@ def element_forces(node_positions, element_nodes, pi_coeff, pi_power, chi0, chi1
     ``W = v V`` has ``pi_int = chi* v phi = (chi* W / phi0) phi**2``.
 
     The work is :func:`gels.element_kernel.element_range`, the unrolled twin of
-    :func:`element_one` (the same results to the last bit, 1.3x faster), over chunks of
+    :func:`element_one` (the same results to the last bit; 1.3x faster when written), over chunks of
     :data:`ELEMENTS_PER_CHUNK` elements.
     """
     n_el = element_nodes.shape[0]

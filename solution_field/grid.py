@@ -272,8 +272,10 @@ class SolutionGrid:
         kernel flags the cells with ``R(u) = -u^2 <= -F^2`` (every cell with ``|u| > F``
         among them, as squaring rounds monotonically), so a step with no cell flagged
         passes the exact test.  ``F < 0`` (dt beyond ``h^2/6`` alone) means the exact test
-        runs every step.  Other reactions have a stiffness that does not depend on u:
-        nothing is flagged (-inf).
+        runs every step.  The other reactions (none, linear decay) have a stiffness that
+        does not depend on u: nothing is flagged (-inf), and the exact test takes
+        ``stiffness(0)``.  A new reaction whose stiffness depends on u needs a flag of its
+        own here.
         """
         if self.reaction.name != "disproportionation":
             return -math.inf
@@ -327,6 +329,13 @@ class SolutionGrid:
         reaction_amount = float(self._partial_a.sum()) * self.cell_volume
         self._u, self._u_next = u_new, self._u
         self._record(self._loss, reaction_amount)
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if "_last_loss" not in state:  # pickled before the per-face loss became a property
+            losses = state.get("last_wall_loss_by_face", {})
+            self._last_loss = np.array([losses.get(f, 0.0) for f in FACES], dtype=float)
+            self.__dict__.pop("last_wall_loss_by_face", None)
 
     def __repr__(self) -> str:
         return (f"SolutionGrid(shape={self.shape}, h={self.h}, reaction={self.reaction.name!r}, "

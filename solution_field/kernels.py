@@ -198,11 +198,12 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
     and the row and its four neighbour rows all solution) runs in one branch-free loop
     over all ``nz`` cells with plain differences, the floor and ceiling ghost terms chosen
     by a select at ``k = 0`` and ``k = nz-1`` (the z neighbours are read and discarded
-    there: a full row is never the first or last of the array).  In the other rows the
-    cells ``1 <= k <= nz-2`` run in one branch-free loop with the masked
-    :func:`_face_term`, where an occupied neighbour adds ``0.0``, the same sum as skipping
-    it, and the cells ``k = 0`` and ``k = nz-1`` then add the floor and ceiling ghost
-    terms.  Two full rows in a row (``j`` and ``j+1``) share one loop, which halves the
+    there: a full row is never the first or last of the array).  The other rows use the
+    masked :func:`_face_term`, where an occupied neighbour adds ``0.0``, the same sum as
+    skipping it: one branch-free loop over all ``nz`` cells with the floor and ceiling
+    terms chosen by a select, except in the array's first and last row, whose outward z
+    neighbours lie outside the array: there the cells ``1 <= k <= nz-2`` run in one loop
+    and the cells ``k = 0`` and ``k = nz-1`` after it.  Two full rows in a row (``j`` and ``j+1``) share one loop, which halves the
     loads and stores of the lanes (row ``j`` is added to a lane before row ``j+1``, as in
     the row-by-row order) and reads the cells they have in common once.  Every cell gets
     the terms of :func:`_stencil_sum` in its order x-, x+, y-, y+, z-, z+.  ``full_m``,
@@ -292,19 +293,19 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
                 over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
                                      rate, u_new_flat, c, r_lane, r_flag, k)
             continue
-        if not full:
-            for k in range(1, nz - 1):
-                c = base + uint64(k)
-                uc = u_flat[c]
-                s = 0.0
-                s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
-                s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
-                s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
-                s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
-                s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
-                s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
-                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, r_flag, k)
+        # the array's first or last row: the cells 1 <= k <= nz-2 first
+        for k in range(1, nz - 1):
+            c = base + uint64(k)
+            uc = u_flat[c]
+            s = 0.0
+            s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+            s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+            s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+            s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+            s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
+            s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
+            over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                 rate, u_new_flat, c, r_lane, r_flag, k)
         # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
         for k in (0, nz - 1):
             c = base + uint64(k)
@@ -329,8 +330,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c, f
 
 RUNS_BELOW_NZ = 32
 """Grids with fewer cells than this along z step their full rows in runs
-(:func:`_slab_step_runs`), the others row by row (:func:`_slab_step`).  Measured on one
-thread of the 2-core VM: runs are 1.3x faster for the four-square grid (44 x 44 x 14),
+(:func:`_slab_step_runs`), the others row by row (:func:`_slab_step`).  Measured once,
+when written, against the other path on one thread of the 2-core VM: runs are 1.3x faster for the four-square grid (44 x 44 x 14),
 the two-row loop of :func:`_slab_step` 7 % faster at nz = 40 (200 x 200 x 40)."""
 
 LANE = 64
@@ -388,7 +389,7 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
     ``p mod LANE``, in increasing ``p``).  The other rows are those of
     :func:`_slab_step`, the same code written twice: a shared function that is not
     inlined costs the masked rows 1.6x, and inlined (``inline="always"``) it made the
-    whole kernel 10 % slower, on the big grid too (measured), their rates in
+    whole kernel 10 % slower, on the big grid too (measured when written), their rates in
     ``r_lane[k]``.  Returns the count of active cells with ``R(u) <= r_flag``.
     """
     zero = uint64(0)
@@ -453,19 +454,19 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
                 over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
                                      rate, u_new_flat, c, r_lane, r_flag, k)
             continue
-        if not full:
-            for k in range(1, nz - 1):
-                c = base + uint64(k)
-                uc = u_flat[c]
-                s = 0.0
-                s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
-                s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
-                s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
-                s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
-                s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
-                s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
-                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, r_flag, k)
+        # the array's first or last row: the cells 1 <= k <= nz-2 first
+        for k in range(1, nz - 1):
+            c = base + uint64(k)
+            uc = u_flat[c]
+            s = 0.0
+            s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+            s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+            s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+            s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+            s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
+            s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
+            over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                 rate, u_new_flat, c, r_lane, r_flag, k)
         # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
         for k in (0, nz - 1):
             c = base + uint64(k)
@@ -486,8 +487,6 @@ def _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full
             over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
                                  u_new_flat, c, r_lane, r_flag, k)
     return over
-
-
 
 
 @njit(cache=True)
@@ -581,9 +580,9 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_
     the reaction budget, and it returns the number of active cells with ``R(u) <= r_flag``,
     for the stability limit: for ``R = -u^2`` the caller sets ``r_flag = -F^2``, ``F`` the
     largest ``|u|`` its ``dt`` allows, and looks at the cells only when one is flagged
-    (:meth:`SolutionGrid.step`).  An integer count vectorises as a plain sum and the
+    (:meth:`SolutionGrid._r_flag`, :meth:`SolutionGrid._step_explicit`).  An integer count vectorises as a plain sum and the
     compare reuses ``R``; a running max of ``|u|`` per lane, which this kernel kept
-    before, cost 8-10 % of the step.
+    before, cost 8-10 % of the step (measured when it was replaced).
 
     Each cell gets the terms of :func:`_stencil_sum` in the same order, so ``u_new`` is the
     same, bit for bit (up to the sign of a zero), as ``u + dt (masked_laplacian + R)``.
@@ -591,11 +590,13 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_
     vectorises, without the mask where the row and its neighbours are all solution; for
     short rows the full ones in runs (:func:`_slab_step_runs`).  The
     parallel loop runs over fixed chunks of :data:`SLABS_PER_CHUNK` slabs
-    (:func:`_chunk_step`).  Each slab's sum is reduced over ``k`` lanes in a fixed order
+    (:func:`_chunk_step`, or :func:`_chunk_step_runs` for short rows).  Needs ``nz >= 2``
+    (:class:`SolutionGrid` asks for 3): with one cell per row the end-cell code of a
+    masked row would visit that cell twice.  Each slab's sum is reduced over ``k`` lanes in a fixed order
     that does not depend on the thread count, though it is not the cell order of a plain
     loop (the last bits of ``partial_reaction`` differ from it).  Only the two-row loop,
     the bulk of a large grid, is compiled apart for ``-u^2`` (:func:`_two_full_rows`,
-    8-15 % faster); specialising every loop on the reaction code tripled the compile
+    8-15 % faster when written); specialising every loop on the reaction code tripled the compile
     time.
     """
     nx, ny, nz = u.shape
@@ -616,7 +617,7 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_
         z_wall = np.zeros(ny * nz, dtype=np.uint8)  # per cell of a slab: 1 floor, 2 ceiling
         for j in range(ny):
             z_wall[j * nz] = 1
-            z_wall[j * nz + nz - 1] = 2
+            z_wall[j * nz + nz - 1] |= 2  # both bits when nz = 1
         for chunk in prange(n_chunks):
             i_start = chunk * SLABS_PER_CHUNK
             i_stop = min(i_start + SLABS_PER_CHUNK, nx)

@@ -44,6 +44,18 @@ def test_occupancy_matches_winding_number_on_a_distorted_turned_gel():
     assert in_box > 1.2 * inside.size
 
 
+@pytest.mark.parametrize("node", [0, 5, 30])
+def test_a_gel_with_a_nan_node_covers_no_cell(node):
+    # as numpy's min and max: a NaN coordinate makes the box NaN, and the next check stops
+    # the run; the one-pass extent must not skip it
+    mesh = box_mesh((4, 4, 4))
+    pos = mesh.reference_positions.astype(float) + np.array([3.0, 3.0, 0.5])
+    tri = surface_triangles(mesh)
+    assert cells_inside_surface(pos, tri, 1.0, 12, 12, 8).size > 0
+    pos[node, 0] = np.nan
+    assert cells_inside_surface(pos, tri, 1.0, 12, 12, 8).size == 0
+
+
 def test_occupancy_of_a_stack_of_six_surfaces_matches_winding_number():
     # twelve crossings per column: more than the first crossing buffer holds (8)
     mesh = box_mesh((4, 4, 2))

@@ -101,20 +101,24 @@ def test_kernels_accept_the_walls_encoding():
     assert b.tolist() == [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 
-def test_explicit_step_is_independent_of_thread_count():
-    u, active, wall_a, wall_b = _random_case(40, shape=(16, 16, 16))
+@pytest.mark.parametrize("shape", [(16, 16, 16), (12, 10, 40)])  # runs; one or two rows
+def test_explicit_step_is_independent_of_thread_count(shape):
+    u, _, wall_a, wall_b = _random_case(40, shape=shape)
+    active = np.ones(shape, dtype=np.uint8)  # mostly full rows, so every path runs
+    active[shape[0] // 2, 3, 1] = 0
     results = []
     n_max = numba.config.NUMBA_NUM_THREADS
     for n_threads in sorted({1, n_max}):
         numba.set_num_threads(n_threads)
         u_new = np.empty_like(u)
-        pr = np.empty(16)
+        pr = np.empty(shape[0])
         over = kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 0.0, -0.25,
                                      u_new, pr)
-        results.append((u_new, pr.sum(), over))
+        results.append((u_new, pr.copy(), over))
     numba.set_num_threads(n_max)
-    for u_new, r, over in results[1:]:
-        assert np.array_equal(u_new, results[0][0]) and r == results[0][1]
+    assert 0 < results[0][2] < active.sum()
+    for u_new, pr, over in results[1:]:
+        assert np.array_equal(u_new, results[0][0]) and np.array_equal(pr, results[0][1])
         assert over == results[0][2]
 
 
@@ -213,7 +217,7 @@ def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_c
     elif walls == "mixed":  # no-flux, u = 0 and fixed non-zero values, each kind on some face
         wall_a = np.array([-1.0, 1.0, -1.0, -1.0, 1.0, -1.0])
         wall_b = np.array([0.0, 0.0, 1.3, -0.4, 0.0, 2.2])
-    else:  # arbitrary ghost coefficients, every face; and a NaN, which the max skips
+    else:  # arbitrary ghost coefficients, every face; and a NaN, which is never flagged
         wall_a = rng.normal(size=6)
         wall_b = rng.normal(size=6)
         u[shape[0] // 2, shape[1] // 2, 0] = np.nan

@@ -132,3 +132,27 @@ def test_flagged_limit_check_decides_as_the_exact_formula(hot_cell_occupied):
         assert raised == expected, rel
         raised_at.append(raised)
     assert raised_at == [False] * 7 + [True] * 3  # the slack is 1e-12: up to it passes
+
+
+def test_dt_beyond_the_diffusion_limit_alone_is_refused_with_any_u():
+    # dt > h^2/6: no |u| makes the step stable, so the flag is off and the exact test runs
+    grid = SolutionGrid(SHAPE, u0=1e-6)
+    with pytest.raises(StabilityError) as info:
+        grid.step(1.001 / 6.0)
+    assert info.value.check == "dt_above_limit"
+    assert info.value.limit == pytest.approx(2.0 / (12.0 + 2e-6), rel=1e-12)
+
+
+def test_a_grid_pickled_with_the_old_per_face_loss_attribute_loads():
+    import pickle
+    grid = SolutionGrid(SHAPE, u0=0.5)
+    grid.step(0.05)
+    expected = grid.last_wall_loss_by_face
+    state = dict(grid.__dict__)
+    state.pop("_last_loss")
+    state["last_wall_loss_by_face"] = expected  # the attribute such pickles hold
+    old = object.__new__(SolutionGrid)
+    old.__setstate__(state)
+    restored = pickle.loads(pickle.dumps(old))
+    assert restored.last_wall_loss_by_face == expected
+    restored.step(0.05)  # and it steps on
