@@ -45,6 +45,14 @@ def _edge_owns(ia, ax, ay, ib, bx, by, px, py):
     return dy < 0.0 or (dy == 0.0 and dx > 0.0)
 
 
+@njit(cache=True, inline="always")
+def _column_span(ga, gb, gc, first, last):
+    """Column indices ``lo..hi`` (within ``first..last``) whose centres lie between a
+    triangle's nodes along one axis, from the nodes' ``x / h - 1/2``; empty if hi < lo."""
+    return (max(int(np.ceil(min(ga, gb, gc))), first),
+            min(int(np.floor(max(ga, gb, gc))), last))
+
+
 @njit(cache=True)
 def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, width):
     """Record every triangle's crossing of the column centres under it (module docstring).
@@ -69,18 +77,10 @@ def _crossings(node_positions, triangles, h, i0, j0, ni, nj, counts, zs, signs, 
         a = triangles[t, 0]
         b = triangles[t, 1]
         c = triangles[t, 2]
-        gxa = grid_x[a]
-        gxb = grid_x[b]
-        gxc = grid_x[c]
-        lo_i = max(int(np.ceil(min(gxa, gxb, gxc))), i0)
-        hi_i = min(int(np.floor(max(gxa, gxb, gxc))), i_last)
+        lo_i, hi_i = _column_span(grid_x[a], grid_x[b], grid_x[c], i0, i_last)
         if hi_i < lo_i:
             continue
-        gya = grid_y[a]
-        gyb = grid_y[b]
-        gyc = grid_y[c]
-        lo_j = max(int(np.ceil(min(gya, gyb, gyc))), j0)
-        hi_j = min(int(np.floor(max(gya, gyb, gyc))), j_last)
+        lo_j, hi_j = _column_span(grid_y[a], grid_y[b], grid_y[c], j0, j_last)
         if hi_j < lo_j:
             continue
         ax = node_positions[a, 0]
