@@ -17,7 +17,9 @@ from pathlib import Path
 
 from chemotaxis.output import atomic_target
 
-FORMAT = 1
+FORMAT = 2
+"""Raised whenever a pickled class changes its attributes (2: the solution grid's per-face
+wall loss became a property), so an older checkpoint is refused with a clear error."""
 
 
 def checkpoint_path(out) -> Path:

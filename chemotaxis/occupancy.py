@@ -124,13 +124,7 @@ def cells_inside_surface(node_positions, triangles, h, nx, ny, nz):
 
     The grid has cell centres at ``((i + 1/2) h, (j + 1/2) h, (k + 1/2) h)``.
     """
-    xmin, xmax, ymin, ymax, zmin, zmax = _extent(node_positions)
-    i0 = max(int(np.ceil(xmin / h - 0.5)), 0)
-    i1 = min(int(np.floor(xmax / h - 0.5)), nx - 1)
-    j0 = max(int(np.ceil(ymin / h - 0.5)), 0)
-    j1 = min(int(np.floor(ymax / h - 0.5)), ny - 1)
-    k0 = max(int(np.ceil(zmin / h - 0.5)), 0)
-    k1 = min(int(np.floor(zmax / h - 0.5)), nz - 1)
+    i0, i1, j0, j1, k0, k1 = _grid_box(node_positions, h, nx, ny, nz)
     if i1 < i0 or j1 < j0 or k1 < k0:
         return np.zeros(0, dtype=np.int64)
     ni = i1 - i0 + 1
@@ -237,17 +231,21 @@ def _extent(node_positions):
     return xmin, xmax, ymin, ymax, zmin, zmax
 
 
+@njit(cache=True, inline="always")
+def _grid_box(node_positions, h, nx, ny, nz):
+    """``(i0, i1, j0, j1, k0, k1)``: the cells whose centres lie within the nodes' extent,
+    clipped to the grid (empty along an axis when its last index is below its first)."""
+    xmin, xmax, ymin, ymax, zmin, zmax = _extent(node_positions)
+    return (max(int(np.ceil(xmin / h - 0.5)), 0), min(int(np.floor(xmax / h - 0.5)), nx - 1),
+            max(int(np.ceil(ymin / h - 0.5)), 0), min(int(np.floor(ymax / h - 0.5)), ny - 1),
+            max(int(np.ceil(zmin / h - 0.5)), 0), min(int(np.floor(zmax / h - 0.5)), nz - 1))
+
+
 @njit(cache=True)
 def _box_cells(node_positions, h, nx, ny, nz):
     """Cells of the grid box around ``node_positions`` that :func:`cells_inside_surface`
     may return (an upper bound of its count)."""
-    xmin, xmax, ymin, ymax, zmin, zmax = _extent(node_positions)
-    i0 = max(int(np.ceil(xmin / h - 0.5)), 0)
-    i1 = min(int(np.floor(xmax / h - 0.5)), nx - 1)
-    j0 = max(int(np.ceil(ymin / h - 0.5)), 0)
-    j1 = min(int(np.floor(ymax / h - 0.5)), ny - 1)
-    k0 = max(int(np.ceil(zmin / h - 0.5)), 0)
-    k1 = min(int(np.floor(zmax / h - 0.5)), nz - 1)
+    i0, i1, j0, j1, k0, k1 = _grid_box(node_positions, h, nx, ny, nz)
     if i1 < i0 or j1 < j0 or k1 < k0:
         return 0
     return (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1)

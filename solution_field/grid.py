@@ -330,13 +330,6 @@ class SolutionGrid:
         self._u, self._u_next = u_new, self._u
         self._record(self._loss, reaction_amount)
 
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        if "_last_loss" not in state:  # pickled before the per-face loss became a property
-            losses = state.get("last_wall_loss_by_face", {})
-            self._last_loss = np.array([losses.get(f, 0.0) for f in FACES], dtype=float)
-            self.__dict__.pop("last_wall_loss_by_face", None)
-
     def __repr__(self) -> str:
         return (f"SolutionGrid(shape={self.shape}, h={self.h}, reaction={self.reaction.name!r}, "
                 f"rate={self.reaction.rate}, method={self.method!r}, "

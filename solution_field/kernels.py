@@ -498,17 +498,21 @@ def _full_rows(active_flat, i, ny, nz, out):
 
 
 @njit(cache=True)
-def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, inv_h2, dt,
-                wall_a, wall_b, reaction_code, rate, r_flag, partial_reaction):
+def _chunk_step(u_flat, active_flat, u_new_flat, z_wall, runs, i_start, i_stop, nx, ny, nz,
+                inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_flag, partial_reaction):
     """The x slabs ``i_start <= i < i_stop`` in order, each with its own sum.
 
     Keeps the row-is-full flags of the slabs ``i-1``, ``i``, ``i+1`` (:func:`_full_rows`)
     as a sliding window, so the mask is scanned about once per step.  Per slab, the
     reaction rates of its active cells are summed per ``k`` lane (``(nz,)``, over ``j`` in
-    order) and then over ``k`` in order into ``partial_reaction[i]``.  Returns the number
-    of active cells with ``R(u) <= r_flag`` in the chunk.
+    order) and then over ``k`` in order into ``partial_reaction[i]``.  With ``runs``
+    (short rows, :func:`_slab_step_runs`; ``z_wall`` its floor and ceiling flags) the
+    cells of full rows go to the second set of lanes ``run_lane`` instead, whose sum in
+    lane order is added last.  Returns the number of active cells with
+    ``R(u) <= r_flag`` in the chunk.
     """
     r_lane = np.empty(nz)
+    run_lane = np.zeros(LANE)
     full_m = np.zeros(ny, dtype=np.bool_)
     full_c = np.zeros(ny, dtype=np.bool_)
     full_p = np.zeros(ny, dtype=np.bool_)
@@ -520,48 +524,24 @@ def _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz, in
         if i + 1 < nx:
             _full_rows(active_flat, i + 1, ny, nz, full_p)
         r_lane[:] = 0.0
-        over += _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c,
-                           full_p, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane,
-                           r_flag)
+        if runs:
+            run_lane[:] = 0.0
+            over += _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz,
+                                    full_m, full_c, full_p, inv_h2, dt, wall_a, wall_b,
+                                    reaction_code, rate, r_lane, run_lane, r_flag)
+        else:
+            over += _slab_step(u_flat, active_flat, u_new_flat, i, nx, ny, nz, full_m, full_c,
+                               full_p, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_lane,
+                               r_flag)
         r_sum = 0.0
         for k in range(nz):
             r_sum += r_lane[k]
+        if runs:
+            r_runs = 0.0
+            for q in range(LANE):
+                r_runs += run_lane[q]
+            r_sum += r_runs
         partial_reaction[i] = r_sum
-        full_m, full_c, full_p = full_c, full_p, full_m
-    return over
-
-
-@njit(cache=True)
-def _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop, nx, ny, nz,
-                     inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_flag,
-                     partial_reaction):
-    """:func:`_chunk_step` for short rows (:func:`_slab_step_runs`): the cells of full rows
-    go to the second set of lanes ``run_lane`` (``(LANE,)``), whose sum in lane order is
-    added to the slab's ``k``-lane sum last."""
-    r_lane = np.empty(nz)
-    run_lane = np.empty(LANE)
-    full_m = np.zeros(ny, dtype=np.bool_)
-    full_c = np.zeros(ny, dtype=np.bool_)
-    full_p = np.zeros(ny, dtype=np.bool_)
-    if i_start > 0:
-        _full_rows(active_flat, i_start - 1, ny, nz, full_m)
-    _full_rows(active_flat, i_start, ny, nz, full_c)
-    over = 0
-    for i in range(i_start, i_stop):
-        if i + 1 < nx:
-            _full_rows(active_flat, i + 1, ny, nz, full_p)
-        r_lane[:] = 0.0
-        run_lane[:] = 0.0
-        over += _slab_step_runs(u_flat, active_flat, u_new_flat, z_wall, i, nx, ny, nz, full_m,
-                                full_c, full_p, inv_h2, dt, wall_a, wall_b, reaction_code,
-                                rate, r_lane, run_lane, r_flag)
-        r_sum = 0.0
-        for k in range(nz):
-            r_sum += r_lane[k]
-        r_runs = 0.0
-        for q in range(LANE):
-            r_runs += run_lane[q]
-        partial_reaction[i] = r_sum + r_runs
         full_m, full_c, full_p = full_c, full_p, full_m
     return over
 
@@ -590,7 +570,7 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_
     vectorises, without the mask where the row and its neighbours are all solution; for
     short rows the full ones in runs (:func:`_slab_step_runs`).  The
     parallel loop runs over fixed chunks of :data:`SLABS_PER_CHUNK` slabs
-    (:func:`_chunk_step`, or :func:`_chunk_step_runs` for short rows).  Needs ``nz >= 2``
+    (:func:`_chunk_step`).  Needs ``nz >= 2``
     (:class:`SolutionGrid` asks for 3): with one cell per row the end-cell code of a
     masked row would visit that cell twice.  Each slab's sum is reduced over ``k`` lanes in a fixed order
     that does not depend on the thread count, though it is not the cell order of a plain
@@ -604,26 +584,20 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_
     u_flat = u.reshape(n)
     active_flat = active.reshape(n)
     u_new_flat = u_new.reshape(n)
-    n_chunks = (nx + SLABS_PER_CHUNK - 1) // SLABS_PER_CHUNK
-    over = 0
-    if nz >= RUNS_BELOW_NZ:
-        for chunk in prange(n_chunks):
-            i_start = chunk * SLABS_PER_CHUNK
-            i_stop = min(i_start + SLABS_PER_CHUNK, nx)
-            over += _chunk_step(u_flat, active_flat, u_new_flat, i_start, i_stop, nx, ny, nz,
-                                inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_flag,
-                                partial_reaction)
-    else:
-        z_wall = np.zeros(ny * nz, dtype=np.uint8)  # per cell of a slab: 1 floor, 2 ceiling
+    runs = nz < RUNS_BELOW_NZ
+    z_wall = np.zeros(ny * nz if runs else 0, dtype=np.uint8)
+    if runs:
         for j in range(ny):
             z_wall[j * nz] = 1
-            z_wall[j * nz + nz - 1] |= 2  # both bits when nz = 1
-        for chunk in prange(n_chunks):
-            i_start = chunk * SLABS_PER_CHUNK
-            i_stop = min(i_start + SLABS_PER_CHUNK, nx)
-            over += _chunk_step_runs(u_flat, active_flat, u_new_flat, z_wall, i_start, i_stop,
-                                     nx, ny, nz, inv_h2, dt, wall_a, wall_b, reaction_code,
-                                     rate, r_flag, partial_reaction)
+            z_wall[j * nz + nz - 1] |= 2
+    n_chunks = (nx + SLABS_PER_CHUNK - 1) // SLABS_PER_CHUNK
+    over = 0
+    for chunk in prange(n_chunks):
+        i_start = chunk * SLABS_PER_CHUNK
+        i_stop = min(i_start + SLABS_PER_CHUNK, nx)
+        over += _chunk_step(u_flat, active_flat, u_new_flat, z_wall, runs, i_start, i_stop,
+                            nx, ny, nz, inv_h2, dt, wall_a, wall_b, reaction_code, rate,
+                            r_flag, partial_reaction)
     return over
 
 

@@ -127,3 +127,13 @@ def test_run_continued_from_a_checkpoint_is_bit_identical(tmp_path):
     snap_s = xr.open_dataset(tmp_path / "s.nc", group="snapshots")
     np.testing.assert_array_equal(snap_r.solution_u.values, snap_s.solution_u.values)
     assert not checkpoint_path(out2).exists()
+
+
+def test_a_checkpoint_of_another_format_is_refused_by_name(tmp_path):
+    import pickle
+    from chemotaxis.checkpoint import FORMAT, load_checkpoint
+    path = tmp_path / "old.checkpoint"
+    path.write_bytes(pickle.dumps({"format": FORMAT - 1, "world": None, "recorder": None,
+                                   "meta": {}}))
+    with pytest.raises(ValueError, match=f"format {FORMAT - 1}, expected {FORMAT}"):
+        load_checkpoint(path)

@@ -142,17 +142,3 @@ def test_dt_beyond_the_diffusion_limit_alone_is_refused_with_any_u():
     assert info.value.check == "dt_above_limit"
     assert info.value.limit == pytest.approx(2.0 / (12.0 + 2e-6), rel=1e-12)
 
-
-def test_a_grid_pickled_with_the_old_per_face_loss_attribute_loads():
-    import pickle
-    grid = SolutionGrid(SHAPE, u0=0.5)
-    grid.step(0.05)
-    expected = grid.last_wall_loss_by_face
-    state = dict(grid.__dict__)
-    state.pop("_last_loss")
-    state["last_wall_loss_by_face"] = expected  # the attribute such pickles hold
-    old = object.__new__(SolutionGrid)
-    old.__setstate__(state)
-    restored = pickle.loads(pickle.dumps(old))
-    assert restored.last_wall_loss_by_face == expected
-    restored.step(0.05)  # and it steps on
