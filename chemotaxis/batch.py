@@ -118,7 +118,7 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
                    element_centroid, element_phi, face_area_vectors, node_velocity,
                    surface_faces, labels, h, nx, ny, nz, u_flat, advect, ut, cells, weights,
                    conductance, solvent_rate, probe_cell, status, flux, direct, dt,
-                   inv_cell_volume):
+                   inv_cell_volume, spread=True):
     """One gel's side of the exchange for every gel: the solvent concentration
     ``ut = U / (V (1 - phi))``, ``direct`` zeroed, :func:`chemotaxis.exchange.probe_stencils`
     and :func:`chemotaxis.exchange.solution_fluxes`; then every gel's
@@ -127,7 +127,9 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
     Stacked arrays in one numbering (``surface_faces`` rows hold stacked element
     indices; gel g's faces are rows ``face_start[g]:face_start[g+1]``); ``advect`` is
     per gel.
-    Returns the number of faces that exchange directly with another gel.
+    Returns the number of faces that exchange directly with another gel.  ``spread``
+    false leaves the grid untouched (the Heun coupling spreads the fluxes after the
+    solution step, :meth:`GelBatch.spread`).
 
     Equation: docs/model.md, "Exchange between gels and solution".
     """
@@ -150,8 +152,8 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
                 owner = labels[probe_cell[s]]
                 if owner >= 0 and owner != g:
                     n_direct += 1
-    # serial: faces of different gels may share cells
-    spread_to_grid(cells, weights, status, flux, dt, inv_cell_volume, u_flat)
+    if spread:  # serial: faces of different gels may share cells
+        spread_to_grid(cells, weights, status, flux, dt, inv_cell_volume, u_flat)
     return n_direct
 
 
@@ -159,9 +161,15 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
 def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi,
                     element_centroid, face_area_vectors, face_neighbor, surface_index,
                     element_nodes, node_velocity, flux, direct, ut, light, transport, advect,
-                    reaction, eps, q, f, scheme, dt, rate, inflow, reaction_change, fallback):
+                    reaction, eps, q, f, scheme, dt, rate, inflow, reaction_change, fallback,
+                    do_transport=True, do_reaction=True):
     """:meth:`gels.bz.BZChemistry.step` of every gel: transport of u (docs/model.md,
     "Transport") and the reaction (R 10-13, "BZ reaction").
+
+    ``do_transport`` / ``do_reaction`` false leave that part out for every gel (the Heun
+    coupling of :mod:`chemotaxis.coupling` runs the transport in two stages and the
+    reaction once); a part left out leaves its outputs (``inflow``, ``reaction_change``,
+    ``fallback``) as they were.
 
     The surface flux ``flux`` and the source ``direct`` were set by the exchange, ``ut``
     is the solvent concentration it computed from the same U, ``light`` the Phi of every
@@ -174,8 +182,9 @@ def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi
     for g in prange(element_start.shape[0] - 1):
         e0 = element_start[g]
         e1 = element_start[g + 1]
-        inflow[g] = 0.0
-        if transport[g]:
+        if do_transport:
+            inflow[g] = 0.0
+        if transport[g] and do_transport:
             adv = advect[g]
             for m in range(e0, e1):
                 acc = transport_one(ut, element_phi, element_centroid, face_area_vectors,
@@ -184,6 +193,8 @@ def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi
                 rate[m] = acc
                 U[m] += dt * acc
             inflow[g] = dt * flux[face_start[g]:face_start[g + 1]].sum()
+        if not do_reaction:
+            continue
         fallback[g] = 0
         if reaction[g]:
             before = U[e0:e1].sum()
@@ -442,9 +453,9 @@ class GelBatch:
                                    self.element_phi, self.U, self.W, self.element_volume,
                                    self.element_start, self.q))
 
-    def exchange(self, labels, h, shape, u_flat, dt, inv_cell_volume) -> int:
-        """Every gel's probes, fluxes and spread to the grid; returns the number of faces
-        that exchange directly with another gel."""
+    def exchange(self, labels, h, shape, u_flat, dt, inv_cell_volume, spread=True) -> int:
+        """Every gel's probes, fluxes and (unless ``spread`` is false) spread to the grid;
+        returns the number of faces that exchange directly with another gel."""
         nx, ny, nz = shape
         return int(batch_exchange(self.face_start, self.element_start, self.U,
                                   self.element_volume, self.node_positions, self.element_nodes,
@@ -453,31 +464,46 @@ class GelBatch:
                                   self.surface_faces, labels, h, nx, ny, nz, u_flat,
                                   self.advect, self.ut, self.cells, self.weights,
                                   self.conductance, self.solvent_rate, self.probe_cell,
-                                  self.status, self.flux, self.direct, dt, inv_cell_volume))
+                                  self.status, self.flux, self.direct, dt, inv_cell_volume,
+                                  spread))
 
-    def chemistry(self, dt, time) -> float:
+    def spread(self, u_flat, dt, inv_cell_volume) -> None:
+        """Spread ``dt`` times the fluxes of the last exchange to the grid."""
+        spread_to_grid(self.cells, self.weights, self.status, self.flux, dt, inv_cell_volume,
+                       u_flat)
+
+    def chemistry(self, dt, time, transport=True, reaction=True) -> float:
         """Every gel's chemistry step; returns the reaction's change of U summed over gels
-        (the world's ``reaction_gels``) and sets each chemistry's step attributes."""
+        (the world's ``reaction_gels``) and sets each chemistry's step attributes.
+
+        ``transport`` / ``reaction`` false leave that part out (see :func:`batch_chemistry`):
+        without the transport ``last_surface_inflow`` stays, without the reaction the
+        return is 0 and the reaction attributes stay."""
         es = self.element_start
-        for i, g in enumerate(self.gels):
-            if g.chemistry.light is not None:
-                g.chemistry.light.evaluate(g.element_centroid, time, self.light[es[i]:es[i + 1]])
+        if reaction:
+            for i, g in enumerate(self.gels):
+                if g.chemistry.light is not None:
+                    g.chemistry.light.evaluate(g.element_centroid, time,
+                                               self.light[es[i]:es[i + 1]])
         batch_chemistry(self.element_start, self.face_start, self.U, self.W,
                         self.element_volume, self.element_phi, self.element_centroid,
                         self.face_area_vectors, self.face_neighbor, self.surface_index,
                         self.element_nodes, self.node_velocity, self.flux, self.direct,
                         self.ut, self.light, self.transport, self.advect, self.reaction, self.eps,
                         self.q, self.f, self.scheme, dt, self.rate, self.inflow,
-                        self.reaction_change, self.fallback)
+                        self.reaction_change, self.fallback, transport, reaction)
         total = 0.0
-        inflow = self.inflow.tolist()
+        if transport:
+            for g, amount in zip(self.gels, self.inflow.tolist()):
+                g.chemistry.last_surface_inflow = amount
+        if not reaction:
+            return total
         change = self.reaction_change.tolist()
         fallback = self.fallback.tolist()
-        reaction = self.reaction.tolist()
+        reacting = self.reaction.tolist()
         for i, g in enumerate(self.gels):
             chem = g.chemistry
-            chem.last_surface_inflow = inflow[i]
-            if reaction[i]:
+            if reacting[i]:
                 chem.fallback_elements += fallback[i]
                 chem.last_reaction_change = change[i]
             total += chem.last_reaction_change

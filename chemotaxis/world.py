@@ -57,6 +57,9 @@ from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChoos
                           outer_threads, threads_for)
 
 
+COUPLINGS = ("euler", "heun")
+
+
 class GelSlot:
     """Per-gel work arrays of the world (stencils, fluxes, occupancy)."""
 
@@ -91,13 +94,16 @@ class World:
     mechanics_substeps : int >= 1 or "auto"
     safety : fraction of the mechanical limit used by "auto" sub-cycling
     check_every, limit_every : cadence of the checks and of the limit estimates
+    coupling : "euler" or "heun", the time scheme of the explicit part of the step (the
+        exchange, the transport in the gels and the solution step; see :meth:`_step`)
     adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
         numba's threads now and then and use the faster (:class:`gels.threads.ThreadChooser`;
         results do not depend on it); false keeps small gels on one thread
     """
 
     def __init__(self, gels, grid, contact=None, dt=0.02, mechanics_substeps="auto",
-                 safety=0.5, check_every=1, limit_every=500, adaptive_threads=True):
+                 safety=0.5, check_every=1, limit_every=500, adaptive_threads=True,
+                 coupling="heun"):
         if not gels:
             raise ParameterError("gels", gels, "at least one gel")
         require_batchable(gels)
@@ -116,6 +122,9 @@ class World:
             raise ParameterError("mechanics_substeps", mechanics_substeps,
                                  "an integer >= 1 or 'auto'")
         self.mechanics_substeps = mechanics_substeps
+        if coupling not in COUPLINGS:
+            raise ParameterError("coupling", coupling, f"one of {', '.join(COUPLINGS)}")
+        self.coupling = coupling
         self.safety = float(safety)
         self.check_every = int(check_every)
         self.limit_every = int(limit_every)
@@ -134,6 +143,7 @@ class World:
         self._threads_held = False  # inside run(): its thread block holds for every step
         self._largest_elements = max(g.mesh.n_elements for g in self.gels)
         self._chooser = None
+        self._heun_U = self._heun_inflow = None  # work arrays of the Heun coupling
         #: items the last step visited, by part (the scaling test checks they grow linearly
         #: with elements plus cells): labelled cells old and new, stencil cells of the
         #: exchange, surface nodes and triangles of the gel pairs the contact searched
@@ -230,16 +240,19 @@ class World:
             s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
 
     # -- exchange ---------------------------------------------------------------------------
-    def exchange(self):
+    def exchange(self, spread=True):
+        """Every gel's probes and fluxes, then (unless ``spread`` is false) every gel's
+        spread to the grid, and the direct exchange between touching gels."""
+        t = _time.perf_counter()
         grid = self.grid
         u_flat = grid.u.reshape(-1)
         batch = self._batch
-        # every gel's probes and fluxes, then every gel's spread to the grid; the direct
-        # exchange touches neither the grid nor the fluxes, so it may come after them
+        # the direct exchange touches neither the grid nor the fluxes, so it may come after
         if batch.exchange(self.labels, grid.h, grid.shape, u_flat, self.dt,
-                          1.0 / self._cell_volume):
+                          1.0 / self._cell_volume, spread):
             self._direct_exchange()
         self.work["exchange_cells"] = batch.exchange_cells
+        self.timers["exchange"] += _time.perf_counter() - t
 
     def _direct_exchange(self):
         """Blocked faces whose probe lies in another gel exchange with its nearest element."""
@@ -409,18 +422,15 @@ class World:
         if self.step_count % self.check_every == 0:
             self.check()
         before = self.budget["gels"] + self.budget["solution"]  # the totals after the last step
+        parts_before = self.timers["exchange"] + self.timers["solution"]
         t0 = _t.perf_counter()
-        self.exchange()
-        t1 = _t.perf_counter()
-        reaction_gels = batch.chemistry(self.dt, self.time)
-        t2 = _t.perf_counter()
-        cells = self.grid.u.size
-        if (cells >= PARALLEL_MIN_CELLS) == (self._largest_gel() >= PARALLEL_MIN_ELEMENTS):
-            # the grid wants the thread count the gels' block already set
-            self.grid.step(self.dt, step_index=self.step_count, time=self.time)
-        else:
-            with threads_for(cells, PARALLEL_MIN_CELLS):
-                self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+        if self.coupling == "heun":
+            self._explicit_heun()
+            reaction_gels = batch.chemistry(self.dt, self.time, transport=False)
+        else:  # forward Euler: the transport and the reaction in one call
+            self.exchange()
+            reaction_gels = batch.chemistry(self.dt, self.time)
+            self._solution_step()
         t3 = _t.perf_counter()
         h = self.dt / self.n_sub
         for sub in range(self.n_sub):
@@ -436,12 +446,57 @@ class World:
         t4b = _t.perf_counter()
         self.update_occupancy()
         t5 = _t.perf_counter()
-        self.timers["exchange"] += (t1 - t0) + (t5 - t4b)
-        self.timers["gels"] += (t2 - t1) + (t4 - t3)
-        self.timers["solution"] += t3 - t2
+        # exchange() and _solution_step() add their own times; "gels" gets the rest
+        timers = self.timers
+        timers["gels"] += (t4 - t0) - (timers["exchange"] + timers["solution"] - parts_before)
+        timers["exchange"] += t5 - t4b
         self._account(before, reaction_gels)
         self.step_count += 1
         self.time = self.step_count * self.dt
+
+    def _solution_step(self):
+        t = _time.perf_counter()
+        cells = self.grid.u.size
+        if (cells >= PARALLEL_MIN_CELLS) == (self._largest_gel() >= PARALLEL_MIN_ELEMENTS):
+            # the grid wants the thread count the gels' block already set
+            self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+        else:
+            with threads_for(cells, PARALLEL_MIN_CELLS):
+                self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+        self.timers["solution"] += _time.perf_counter() - t
+
+    def _explicit_heun(self):
+        """The explicit part of the step (exchange, transport in the gels, solution step)
+        by Heun's method: two forward-Euler stages from the same state, then the mean of
+        the start and the second stage's result, for the gels' U and the grid's u alike
+        (docs/model.md, "Coupled step").  Each stage conserves the total amount, so the
+        mean does; the surface inflow, wall loss and solution reaction of the step are the
+        means of the stages'."""
+        batch = self._batch
+        start = self._heun_U
+        if start is None or start.shape != batch.U.shape:
+            start = self._heun_U = np.empty_like(batch.U)
+            self._heun_inflow = np.empty_like(batch.inflow)
+        np.copyto(start, batch.U)
+        self.grid.start_heun()
+        for stage in range(2):
+            # each stage is one forward-Euler step of the whole explicit part from the
+            # stage's start: the fluxes and the solution step both read that state, and the
+            # fluxes reach the grid after its step (spread first, the solution step would
+            # diffuse the deposit within the stage, an O(dt^2) term per step that makes
+            # the mean first order: measured in tests/test_coupling_order.py)
+            self.exchange(spread=False)
+            batch.chemistry(self.dt, self.time, reaction=False)
+            self._solution_step()
+            batch.spread(self.grid.u.reshape(-1), self.dt, 1.0 / self._cell_volume)
+            if stage == 0:
+                np.copyto(self._heun_inflow, batch.inflow)
+        U = batch.U
+        np.add(U, start, out=U)
+        U *= 0.5
+        self.grid.finish_heun()
+        for g, a, b in zip(self.gels, self._heun_inflow.tolist(), batch.inflow.tolist()):
+            g.chemistry.last_surface_inflow = 0.5 * (a + b)
 
     def _account(self, before, reaction_gels):
         b = self.budget

@@ -2,7 +2,7 @@
 
 For a scene (default ``bz-gel``), each integrator and each dt of its ladder, the
 scene is run to ``t_end`` (default 150 T0) and compared with a reference run by
-ROS2 at ``dt_ref`` = 1/16 of the smallest ROS2 step.  Observables (of gel 0's mean v unless
+ROS2 at ``dt_ref`` = 1/16 of the smallest ROS2 step (with the Heun coupling in a world).  Observables (of gel 0's mean v unless
 stated): the oscillation period (mean of the upward crossings at mid-amplitude
 after the first one), the phase drift at the end (shift of the last crossing),
 the gel centroid displacement, the element u field at ``t_fix`` (relative L2,
@@ -31,6 +31,10 @@ from gel_errors import StabilityError
 
 LADDERS = {"explicit_euler": [0.0025, 0.00125],
            "rosenbrock": [0.08, 0.04, 0.02, 0.01]}
+#: world scenes also run ROS2 with the Heun coupling (``run.coupling``); the reference and
+#: the two ladders above use the forward-Euler coupling, the scheme of the papers
+WORLD_LADDERS = {"rosenbrock+heun": [0.16, 0.08, 0.04, 0.02]}
+COUPLING = {"explicit_euler": "euler", "rosenbrock": "euler", "rosenbrock+heun": "heun"}
 
 
 def _crossings(t, x):
@@ -44,7 +48,11 @@ def run_once(scene, integrator, dt, t_end, t_fix):
     from experiments.single_gel import build_gel
     from experiments.world_scene import build_world, is_world_scene
     from gels.stepping import SingleGelStepper
-    scene = apply_overrides(scene, [f"chemistry.integrator={integrator}", f"run.dt={dt}"])
+    chem = integrator.split("+")[0]
+    settings = [f"chemistry.integrator={chem}", f"run.dt={dt}"]
+    if is_world_scene(scene):
+        settings.append(f"run.coupling={COUPLING[integrator]}")
+    scene = apply_overrides(scene, settings)
     rows, fix = [], {}
     record_every = max(dt, 0.05)
 
@@ -68,13 +76,18 @@ def run_once(scene, integrator, dt, t_end, t_fix):
 
 
 def study(scene_name="bz-gel", t_end=300.0, t_fix=10.0, repeats=3, ladders=None):
+    from experiments.world_scene import is_world_scene
     name, scene, _ = load_scene(scene_name)
-    ladders = ladders or LADDERS
+    if ladders is None:
+        ladders = dict(LADDERS, **WORLD_LADDERS) if is_world_scene(scene) else LADDERS
     # ROS2 at 1/16 of its own smallest step: its error there (second order, about
     # 6e-5 in the period at dt = 0.02, so ~1e-7 here) is below every error measured,
     # explicit Euler's included (1e-4 at its smallest step)
     dt_ref = min(ladders["rosenbrock"]) / 16
-    t_ref, v_ref, c_ref, u_ref, _, _ = run_once(scene, "rosenbrock", dt_ref, t_end, t_fix)
+    # a world's reference takes the Heun coupling: at the same dt its error is about half
+    # the forward-Euler coupling's (measured on four-square, docs/model.md "Coupled step")
+    ref_scheme = "rosenbrock+heun" if "rosenbrock+heun" in ladders else "rosenbrock"
+    t_ref, v_ref, c_ref, u_ref, _, _ = run_once(scene, ref_scheme, dt_ref, t_end, t_fix)
     cr = _crossings(t_ref, v_ref)
     period_ref = float(np.diff(cr[1:]).mean())
     rows = []
@@ -112,6 +125,7 @@ def study(scene_name="bz-gel", t_end=300.0, t_fix=10.0, repeats=3, ladders=None)
             y = np.log([max(r["field_error"], 1e-300) for r in ok])
             orders[integrator] = float(np.polyfit(x, y, 1)[0])
     return {"scene": name, "t_end": t_end, "t_fix": t_fix, "dt_ref": dt_ref,
+            "reference": ref_scheme,
             "period_ref": period_ref, "rows": rows, "orders": orders,
             "threads": numba.get_num_threads()}
 
@@ -123,7 +137,8 @@ def to_dataset(res):
             for k in keys}
     data["integrator"] = ("run", np.array([r["integrator"] for r in res["rows"]]))
     data["failed"] = ("run", np.array([r["failed"] or "" for r in res["rows"]]))
-    attrs = {k: res[k] for k in ("scene", "t_end", "t_fix", "dt_ref", "period_ref", "threads")}
+    attrs = {k: res[k] for k in ("scene", "t_end", "t_fix", "dt_ref", "reference", "period_ref",
+                                 "threads")}
     attrs.update({f"order_{k}": v for k, v in res["orders"].items()})
     return xr.Dataset(data, attrs=attrs)
 
@@ -132,7 +147,8 @@ def plot(res, path):
     from matplotlib.figure import Figure
     fig = Figure(figsize=(6, 4.5))
     ax = fig.add_subplot()
-    for integrator, marker in (("explicit_euler", "o"), ("rosenbrock", "s")):
+    for integrator, marker in (("explicit_euler", "o"), ("rosenbrock", "s"),
+                               ("rosenbrock+heun", "^")):
         rows = [r for r in res["rows"] if r["integrator"] == integrator]
         ok = [r for r in rows if not r["failed"]]
         ax.loglog([r["wall_s"] for r in ok], [max(r["period_error"], 1e-8) for r in ok],
@@ -152,7 +168,8 @@ def plot(res, path):
 
 
 def format_table(res):
-    lines = [f"scene {res['scene']}, t_end {res['t_end']}, reference ROS2 dt {res['dt_ref']:.3g}, "
+    lines = [f"scene {res['scene']}, t_end {res['t_end']}, reference {res['reference']} dt "
+             f"{res['dt_ref']:.3g}, "
              f"period {res['period_ref']:.4f}, {res['threads']} threads",
              f"{'integrator':>15} {'dt':>8} {'steps':>7} {'wall s':>7} {'period err':>10} "
              f"{'phase drift':>11} {'field err':>9} {'centroid err':>12}"]

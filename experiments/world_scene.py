@@ -14,7 +14,8 @@ Scene layout (every key validated; unknown keys are refused)::
                      optional shape / stretch overriding [gel]
     [contact]        cutoff, stiffness (chemotaxis.contact.Contact)
     [light]          kind = "uniform" | "mask" | "stripe", ... (gels.light)
-    [run]            dt, t_end, record_every, snapshot_every, mechanics_substeps,
+    [run]            dt, coupling = "heun" | "euler" (chemotaxis.world.World), t_end,
+                     record_every, snapshot_every, mechanics_substeps,
                      check_every, limit_every, frame_every (T0, optional: movie frames,
                      chemotaxis.frames)
 
@@ -43,7 +44,7 @@ BYTES_PER_CELL = 48
 """Memory of the world per solution cell: 43 bytes measured (tracemalloc peak of
 gel-in-solution in a 100^3 box after one step), rounded up."""
 
-WORLD_RUN_KEYS = {"dt", "t_end", "record_every", "snapshot_every", "mechanics_substeps",
+WORLD_RUN_KEYS = {"dt", "coupling", "t_end", "record_every", "snapshot_every", "mechanics_substeps",
                   "check_every", "limit_every", "frame_every"}
 
 
@@ -193,6 +194,7 @@ def build_world(scene: dict, seed=0):
     require_keys(run, WORLD_RUN_KEYS, "run")
     check_interval(run, "frame_every")
     world = World(gels, grid, contact, dt=run.get("dt", 0.02),
+                  coupling=run.get("coupling", "heun"),
                   mechanics_substeps=run.get("mechanics_substeps", "auto"),
                   check_every=run.get("check_every", 1), limit_every=run.get("limit_every", 500))
     if contact is not None:

@@ -85,6 +85,11 @@ class SolutionGrid:
     hold the grid, not the array.
     """
 
+    # the Heun stage bookkeeping (:meth:`start_heun`); class defaults, so a grid pickled
+    # before it existed restores with none in progress
+    _heun_start = None
+    _heun_stages = None
+
     def __init__(self, shape, h: float = 1.0, walls: Walls | Mapping[str, Any] | None = None,
                  reaction: str = "disproportionation", rate: float | None = None,
                  method: str = "explicit", u0: Any = 0.0):
@@ -256,7 +261,41 @@ class SolutionGrid:
         """Amount that left through each face in the last step (negative: entered)."""
         return {f: float(x) for f, x in zip(FACES, self._last_loss)}
 
+    # -- two-stage (Heun) steps ----------------------------------------------------------
+    def start_heun(self) -> None:
+        """Begin a Heun step of the coupled explicit part: keep ``u`` as it is now.
+
+        The caller then adds its sources and calls :meth:`step` twice with the same dt;
+        :meth:`finish_heun` sets ``u`` to the mean of the kept field and the result, and
+        the step's wall loss and reaction amount to the mean of the two stages' (so the
+        budget of the whole step closes as each stage's does).  Heun's method
+        ``y1 = y0 + dt (L y0 + L y*) / 2`` with ``y* = y0 + dt L y0`` is that mean:
+        ``y1 = (y0 + (y* + dt L y*)) / 2`` (docs/model.md, "Coupled step").
+        """
+        if self._heun_start is None:
+            self._heun_start = np.empty(self.shape)
+            self._heun_loss = np.zeros(6)
+        np.copyto(self._heun_start, self._u)
+        self._heun_loss[:] = 0.0
+        self._heun_reaction = 0.0
+        self._heun_stages = 0
+
+    def finish_heun(self) -> None:
+        """End the Heun step begun by :meth:`start_heun` (after exactly two stages)."""
+        if self._heun_stages != 2:
+            raise RuntimeError("finish_heun needs start_heun and two steps before it")
+        u = self._u
+        np.add(u, self._heun_start, out=u)
+        u *= 0.5   # occupied cells hold the same value in both: unchanged
+        self._heun_stages = None
+        self._record(0.5 * self._heun_loss, 0.5 * self._heun_reaction)
+
     def _record(self, loss: np.ndarray, reaction_amount: float) -> None:
+        if self._heun_stages is not None:  # a stage of a Heun step
+            self._heun_loss += loss
+            self._heun_reaction += reaction_amount
+            self._heun_stages += 1
+            return
         self._last_loss[:] = loss
         self.last_wall_loss = float(loss.sum())
         self.last_reaction_amount = float(reaction_amount)

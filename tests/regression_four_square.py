@@ -9,7 +9,10 @@ from pathlib import Path
 import numpy as np
 
 REFERENCE = Path(__file__).parent / "data" / "four_square_t4.npz"
-OVERRIDES = ["run.t_end=4.0", "run.record_every=0.5", "gel.shape=[5,5,5]"]
+# the scheme of the stored reference, pinned so the reference outlives changes of the
+# scenes' defaults
+OVERRIDES = ["run.t_end=4.0", "run.record_every=0.5", "gel.shape=[5,5,5]", "run.dt=0.02",
+             "run.coupling=euler"]
 
 
 def short_run():

@@ -1,0 +1,44 @@
+"""The Heun coupling of the world's explicit part is second order; forward Euler first.
+
+With the reactions off and the gel at rest (the catalyst fixed, so no swelling and no
+surface crossing a cell centre), what is left of the step (exchange at the surfaces,
+transport in the gel, diffusion in the solution) is a linear system, and its observed
+order over a ladder of dt (self-convergence, each step against half of it) is the
+scheme's order.  Moving surfaces add the hand-over of cells, a first-order event; the
+accuracy study measures what remains then (README, "Accuracy and speed").
+"""
+
+import numpy as np
+import pytest
+
+from experiments.scenes import load_scene
+from experiments.world_scene import build_world
+
+T_END = 2.0
+LADDER = (0.08, 0.04, 0.02)
+
+
+def _field_at_end(coupling, dt):
+    overrides = ['box.reaction="none"', "box.size=[16.0,16.0,10.0]",
+                 "gel.shape=[4,4,4]", "gels=[{position=[8.0,8.0]}]", f"run.dt={dt}",
+                 f'run.coupling="{coupling}"', "chemistry.v0=0.0", "chemistry.u0=0.3",
+                 "chemistry.noise=0.0"]
+    _, scene, _ = load_scene("gel-in-solution", overrides)
+    world, _ = build_world(scene, seed=3)
+    # no catalyst at the passive stretch: the gel is at mechanical rest, and stays so with
+    # the reaction off; u leaves it through the surface into the solution
+    world.gels[0].chemistry.reaction = False
+    world.invalidate_state()
+    r0 = world.gels[0].node_positions.copy()
+    world.run(T_END)
+    assert np.abs(world.gels[0].node_positions - r0).max() < 1e-12  # at rest indeed
+    assert world.budget["max_step_residual"] < 1e-13
+    return np.concatenate([world.grid.u.ravel(), world.gels[0].chemistry.U])
+
+
+@pytest.mark.parametrize("coupling, order", [("heun", 2.0), ("euler", 1.0)])
+def test_observed_order_of_the_coupling(coupling, order):
+    fields = [_field_at_end(coupling, dt) for dt in (*LADDER, LADDER[-1] / 2)]
+    diffs = [np.linalg.norm(a - b) for a, b in zip(fields, fields[1:])]
+    observed = np.log2(np.array(diffs[:-1]) / np.array(diffs[1:]))
+    assert observed == pytest.approx(order, abs=0.15), observed
