@@ -9,11 +9,12 @@ together.  One step of length dt (README, "Design"; the equations in docs/model.
    (geometry, pressure, node velocities with the floor constraint);
 2. checks on that state (finite, phi in (0, 1), no inverted element, no overlap,
    u > -q a^2);
-3. exchange: every surface face against the solution grid (probes, weights) and
-   against touching gels, computed once from the state at ``t_n`` and applied to
-   both sides (:mod:`chemotaxis.exchange`);
-4. chemistry in each gel (transport + reaction), then the solution (diffusion +
-   reaction) over dt;
+3. the explicit part: exchange of every surface face with the solution grid (probes,
+   weights) and with touching gels, applied to both sides (:mod:`chemotaxis.exchange`),
+   the transport in each gel and the solution step (diffusion + reaction), by Heun's
+   method (``coupling="heun"``, :meth:`World._explicit_heun`) or one forward-Euler stage
+   (``"euler"``); then the BZ reaction in each gel over dt (docs/model.md, "Coupled
+   step");
 5. node move, in sub-steps when the mechanical or contact limit is below dt,
    contact forces refreshed at each sub-step;
 6. occupancy of the grid from the new surfaces, with the hand-over of u from
