@@ -208,39 +208,6 @@ def finished_seeds(out_dir, manifest: dict | None = None) -> list[int]:
 
 # --------------------------------------------------------------------------- the task
 
-def _install_fault(at: str) -> None:
-    """TEST-ONLY fault injection: make this replica's worker process die mid-run.
-
-    ``at="write"``: the writer used by :func:`experiments.run.run_scene` leaves a
-    half-written temporary file and calls ``os._exit(1)``.  ``at="checkpoint"``: the
-    process exits right after the replica's first checkpoint is saved.  Either way the
-    worker dies as a node failure or an out-of-memory kill would.  Never used unless
-    ``run_ensemble(..., _fault_seed=s)`` asks for it; the patch dies with the process.
-    """
-    if at == "write":
-        import experiments.run as run_module
-        import experiments.world_run as world_run_module
-
-        def dying_writer(ds, path, groups=None):
-            path = Path(path)
-            fd, _tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            os.write(fd, b"\x89HDF\r\n\x1a\n half a file")
-            os._exit(1)
-
-        run_module.write_dataset = world_run_module.write_dataset = dying_writer
-    elif at == "checkpoint":
-        import chemotaxis.checkpoint as checkpoint_module
-        save = checkpoint_module.save_checkpoint
-
-        def save_then_die(*args, **kwargs):
-            save(*args, **kwargs)
-            os._exit(1)
-
-        checkpoint_module.save_checkpoint = save_then_die
-    else:
-        raise ValueError(f"unknown fault {at!r}")
-
-
 def align_numba_environment() -> None:
     """Make ``NUMBA_NUM_THREADS`` in this process's environment say what numba read.
 
@@ -258,9 +225,13 @@ def align_numba_environment() -> None:
     os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
 
 
-def _run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None, fault=None) -> dict:
+def _run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
+                 replica_setup=None) -> dict:
     """Run one replica in a worker; return its manifest entry (never raises for a replica
-    failure: a numerical stop or any exception becomes a ``"failed"`` entry)."""
+    failure: a numerical stop or any exception becomes a ``"failed"`` entry).
+
+    ``replica_setup(seed)``, when given, runs in this worker process just before the
+    replica starts (see :func:`run_ensemble`)."""
     import numba
 
     align_numba_environment()
@@ -270,8 +241,8 @@ def _run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None, faul
 
     out = Path(out)
     out.unlink(missing_ok=True)  # a stale partial file of an earlier attempt is not this run's
-    if fault:
-        _install_fault(fault)
+    if replica_setup is not None:
+        replica_setup(seed)
     start = _time.perf_counter()
     entry = {"file": out.name, "started": _now(), "host": os.uname().nodename, "pid": os.getpid(),
              "numba_threads": numba.get_num_threads()}
@@ -501,7 +472,7 @@ def _connect(scheduler, workers):
 
 def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=None,
                  scheduler=None, retry_failed=False, progress=True, checkpoint_every=None,
-                 _fault_seed=None, _fault_at="write") -> EnsembleResult:
+                 replica_setup=None) -> EnsembleResult:
     """Run the replicas of ``scene`` for ``seeds`` into ``out_dir``; resume what is there.
 
     Parameters
@@ -519,8 +490,11 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
     checkpoint_every : world scenes: save each replica's full state every this much
         simulated time (T0); a replica rerun after a kill or a stop continues from its
         last checkpoint (bit-identical, see :func:`experiments.run.run_scene`)
-    _fault_seed, _fault_at : TEST-ONLY; the worker running seed ``_fault_seed`` dies while
-        writing its file (``"write"``) or after its first checkpoint (``"checkpoint"``)
+    replica_setup : a picklable callable, run as ``replica_setup(seed)`` in the worker
+        process just before each replica (not before the warm-up run in this process);
+        for per-replica instrumentation such as logging or profiling.  It must be
+        importable by the workers (a module-level function or class instance).  The test
+        suite uses it to kill a worker in the middle of a replica.
 
     Returns an :class:`EnsembleResult`; every seed's state is in ``result.manifest``.
     Bad arguments raise :class:`~gel_errors.ParameterError`; a failing replica does not
@@ -538,6 +512,9 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         if scheduler is not None:
             raise ParameterError("workers", workers,
                                  "not with a scheduler (the scheduler's workers are used)")
+    if replica_setup is not None and not callable(replica_setup):
+        raise ParameterError("replica_setup", replica_setup,
+                             "a callable taking the seed (run in each worker), or None")
     overrides = [str(o) for o in overrides]
     if t_end is not None:
         t_end = require_finite("t_end", t_end)
@@ -560,14 +537,14 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         with folder_lock(out_dir):
             return _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end,
                                   workers, remote, retry_failed, progress, checkpoint_every,
-                                  _fault_seed, _fault_at)
+                                  replica_setup)
     finally:
         if remote is not None and remote[2]:
             remote[0].close()
 
 
 def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end, workers,
-                   remote, retry_failed, progress, checkpoint_every, _fault_seed, _fault_at):
+                   remote, retry_failed, progress, checkpoint_every, replica_setup):
     """The part of :func:`run_ensemble` that runs under the folder's lock."""
     config = {"scene": name, "overrides": overrides, "t_end": t_end}
     manifest = read_manifest(out_dir)
@@ -632,7 +609,8 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
                 "spawn_key": list(seq.spawn_key), "attempt": previous.get("attempt", 0) + 1,
                 "submitted": _now()}
             future = client.submit(_run_replica, scene, s, overrides, str(out), t_end,
-                                   checkpoint_every, _fault_at if s == _fault_seed else None, key=f"{name}-seed{s:04d}-{uuid.uuid4().hex[:8]}",
+                                   checkpoint_every, replica_setup,
+                                   key=f"{name}-seed{s:04d}-{uuid.uuid4().hex[:8]}",
                                    pure=False, retries=0)
             keys[future.key] = s
             ac.add(future)

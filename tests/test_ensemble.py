@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from ensemble_faults import DieAfterCheckpoint, DieWhileWriting
 from experiments.cli import main
 from experiments.ensemble import open_ensemble, parse_seeds, read_manifest, run_ensemble
 from gel_errors import ParameterError
@@ -106,7 +107,7 @@ def test_killed_worker_fails_only_its_replica_and_a_retry_completes_it(ensemble4
     out = tmp_path / "faulty"
     # the runner's own local cluster here; the other fault tests share one
     result = run_ensemble(SCENE, "0:4", out, overrides=OVERRIDES, workers=2, progress=False,
-                          _fault_seed=2)  # test-only: seed 2's worker dies writing its file
+                          replica_setup=DieWhileWriting(2))  # seed 2's worker dies writing
     assert _states(out) == {0: "done", 1: "done", 2: "failed", 3: "done"}
     entry = read_manifest(out)["seeds"]["2"]
     assert entry["error_type"] in ("KilledWorker", "CommError")
@@ -211,6 +212,8 @@ def test_bad_command_line_arguments_exit_with_status_2(tmp_path, capsys):
         run_ensemble(SCENE, "0:2", tmp_path / "x", workers=0)
     with pytest.raises(ParameterError, match="workers"):
         run_ensemble(SCENE, "0:2", tmp_path / "x", workers=2, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(ParameterError, match="replica_setup"):
+        run_ensemble(SCENE, "0:2", tmp_path / "x", replica_setup="not callable")
 
 
 def test_a_folder_holding_another_ensemble_is_refused(ensemble4):
@@ -223,7 +226,7 @@ def test_a_replica_killed_after_a_checkpoint_resumes_to_the_same_data(cluster, e
                                                                       tmp_path):
     out = tmp_path / "ckpt"
     options = dict(overrides=OVERRIDES, scheduler=cluster, progress=False, checkpoint_every=1.0)
-    run_ensemble(SCENE, [1, 2], out, _fault_seed=2, _fault_at="checkpoint", **options)
+    run_ensemble(SCENE, [1, 2], out, replica_setup=DieAfterCheckpoint(2), **options)
     assert _states(out) == {1: "done", 2: "failed"}
     assert (out / f"{SCENE}-seed0002.nc.checkpoint").exists()
     run_ensemble(SCENE, [1, 2], out, retry_failed=True, **options)

@@ -1,0 +1,57 @@
+"""Worker faults for the ensemble tests, passed to ``run_ensemble(replica_setup=...)``.
+
+Each fault is a small picklable object: the runner calls it with the seed in the worker
+process just before that replica starts, and for its own seed it patches the production
+module so that the worker process dies as a node failure or an out-of-memory kill would.
+The patch lives only in that worker and dies with it.  The workers import this module by
+name (a spawned worker gets the test process's ``sys.path``, which holds ``tests/``).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class DieWhileWriting:
+    """The replica for ``seed`` leaves a half-written temporary file and exits."""
+
+    seed: int
+
+    def __call__(self, seed: int) -> None:
+        if seed != self.seed:
+            return
+        import experiments.run as run_module
+        import experiments.world_run as world_run_module
+
+        def dying_writer(ds, path, groups=None):
+            path = Path(path)
+            fd, _tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
+                                        dir=path.parent)
+            os.write(fd, b"\x89HDF\r\n\x1a\n half a file")
+            os._exit(1)
+
+        run_module.write_dataset = world_run_module.write_dataset = dying_writer
+
+
+@dataclass(frozen=True)
+class DieAfterCheckpoint:
+    """The replica for ``seed`` exits right after its first checkpoint is saved."""
+
+    seed: int
+
+    def __call__(self, seed: int) -> None:
+        if seed != self.seed:
+            return
+        import chemotaxis.checkpoint as checkpoint_module
+
+        save = checkpoint_module.save_checkpoint
+
+        def save_then_die(*args, **kwargs):
+            save(*args, **kwargs)
+            os._exit(1)
+
+        checkpoint_module.save_checkpoint = save_then_die
