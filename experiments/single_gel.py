@@ -14,9 +14,9 @@ import numpy as np
 import xarray as xr
 
 from chemotaxis.output import dimensionless, scaled, standard_attributes
+from experiments.scene_chemistry import build_chemistry
 from experiments.scenes import require_keys
 from gels import Gel, GelParams, box_mesh
-from gels.chemistry import PassiveChemistry
 from experiments.world_scene import number_list
 from gel_errors import ParameterError, StabilityError, require_finite
 from gels.stepping import SingleGelStepper
@@ -24,23 +24,6 @@ from gels.stepping import SingleGelStepper
 RUN_KEYS = {"dt", "t_end", "record_every", "mechanics_substeps", "check_every", "limit_every",
             "limit_phi_change",
             "snapshot_every"}
-
-
-def build_chemistry(table: dict, seed):
-    kind = table.get("kind", "passive")
-    if kind == "passive":
-        require_keys(table, {"kind"}, "chemistry")
-        return PassiveChemistry()
-    if kind == "bz":
-        from gels.bz import BZChemistry  # noqa: PLC0415 - only BZ scenes pay for it
-        return BZChemistry.from_scene(table, seed=seed)
-    if kind == "sp":
-        from gels.sp import SPChemistry  # noqa: PLC0415
-        return SPChemistry.from_scene(table, seed=seed)
-    if kind == "thermal":
-        from gels.thermal import ThermalChemistry  # noqa: PLC0415
-        return ThermalChemistry.from_scene(table, seed=seed)
-    raise ParameterError("chemistry.kind", kind, "one of ['passive', 'bz', 'sp', 'thermal']")
 
 
 FILAMENT_KEYS = {"columns", "kb", "ka", "delta", "tip_length", "theta0"}

@@ -31,13 +31,13 @@ import os
 import numpy as np
 
 from experiments.run_checks import check_interval
+from experiments.scene_chemistry import light_from_table
 from experiments.scenes import require_keys
 from gels import Gel, GelParams, box_mesh
 from gels.bz import BZChemistry
 from gels.bz_params import BZParams
 from gels.equilibrium import equilibrium_stretch
 from gel_errors import ParameterError, StabilityError, require_finite
-from gels.light import light_from_mapping
 
 BYTES_PER_CELL = 48
 """Memory of the world per solution cell: 43 bytes measured (tracemalloc peak of
@@ -146,7 +146,7 @@ def build_world(scene: dict, seed=0):
     if chem_table.get("kind", "bz") != "bz":
         raise ParameterError("chemistry.kind", chem_table.get("kind"), "'bz' in a world scene")
     bz_params = BZParams.from_mapping(chem_table.get("params", {}))
-    light = light_from_mapping(scene.get("light"))
+    light = light_from_table(scene.get("light"))
 
     entries = scene.get("gels")
     if not isinstance(entries, list) or not entries:

@@ -38,8 +38,7 @@ from gels.bz_reaction import (amounts_state_ok, check_reaction_state, integrate_
                               reaction_dt_limit, reaction_on_amounts, scheme_id)
 from gels.chemistry import Chemistry
 from gel_errors import ParameterError, require_finite
-from gels.light import light_from_mapping
-from gels.surface import NoFluxSurface, surface_from_mapping
+from gels.surface import NoFluxSurface
 from gels.transport import (solvent_concentration, transport_rate_bound,
                             transport_update)
 
@@ -108,20 +107,6 @@ class BZChemistry(Chemistry):
         self.W = None
         self.fallback_elements = 0
         self._cycle_limit_cache = {}
-
-    @classmethod
-    def from_scene(cls, table: dict, seed=None):
-        table = dict(table)
-        table.pop("kind", None)
-        allowed = {"params", "integrator", "surface", "light", "u0", "v0", "noise",
-                   "reaction", "transport", "advection"}
-        for key in table:
-            if key not in allowed:
-                raise ParameterError(f"chemistry.{key}", table[key], f"one of {sorted(allowed)}")
-        params = BZParams.from_mapping(table.pop("params", {}))
-        surface = surface_from_mapping(table.pop("surface", None))
-        light = light_from_mapping(table.pop("light", None))
-        return cls(params, surface=surface, light=light, seed=seed, **table)
 
     # -- set-up ------------------------------------------------------------
     def attach(self, gel) -> None:

@@ -119,30 +119,3 @@ class MovingStripe:
         lit = np.abs(s - self.centre(t)) <= 0.5 * self.width
         np.multiply(lit, self.intensity, out=out)
         return out
-
-
-def light_from_mapping(table):
-    """Build a light pattern from a scene table ``{kind = "uniform" | "mask" | "stripe", ...}``."""
-    if table is None:
-        return None
-    table = dict(table)
-    kind = table.pop("kind", "uniform")
-    builders = {"uniform": UniformLight, "mask": MaskLight, "stripe": MovingStripe}
-    if kind not in builders:
-        raise ParameterError("light.kind", kind, f"one of {sorted(builders)}")
-    if kind == "mask" and "mask" not in table:
-        try:
-            return MaskLight.from_shapes(**table)
-        except TypeError as err:
-            raise ParameterError("light", table, f"the arguments of MaskLight.from_shapes: {err}") from None
-    if kind == "mask" and isinstance(table["mask"], str):
-        path = table.pop("mask")
-        try:
-            arr = np.load(path) if path.endswith(".npy") else np.loadtxt(path)
-        except OSError:
-            raise ParameterError("light.mask", path, "an existing .npy or text file of a 2-D array") from None
-        return MaskLight(arr, **table)
-    try:
-        return builders[kind](**table)
-    except TypeError as err:
-        raise ParameterError("light", table, f"the arguments of {builders[kind].__name__}: {err}") from None

@@ -75,18 +75,6 @@ class SPChemistry(Chemistry):
         self.light = light
         self.c = None
 
-    @classmethod
-    def from_scene(cls, table, seed=None):
-        from gels.light import light_from_mapping
-        table = dict(table)
-        table.pop("kind", None)
-        allowed = {"alpha", "k_dark", "k_light", "light", "c0"}
-        for key in table:
-            if key not in allowed:
-                raise ParameterError(f"chemistry.{key}", table[key], f"one of {sorted(allowed)}")
-        light = light_from_mapping(table.pop("light", None))
-        return cls(light=light, **table)
-
     def attach(self, gel):
         ne = gel.mesh.n_elements
         self.c = np.full(ne, self.c0)

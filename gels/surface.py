@@ -46,26 +46,6 @@ class BathSurface:
         return out
 
 
-def surface_from_mapping(value):
-    """``"no_flux"``, ``"bath"``, or ``{kind = "bath", u_bath = ...}``."""
-    if value is None or value == "no_flux":
-        return NoFluxSurface()
-    if value == "bath":
-        return BathSurface()
-    if isinstance(value, dict):
-        table = dict(value)
-        kind = table.pop("kind", "bath")
-        if kind == "no_flux" and not table:
-            return NoFluxSurface()
-        if kind == "bath":
-            unknown = set(table) - {"u_bath"}
-            if unknown:
-                raise ParameterError(f"surface.{sorted(unknown)[0]}", table[sorted(unknown)[0]],
-                                     "only u_bath for a bath surface")
-            return BathSurface(**table)
-    raise ParameterError("surface", value, "'no_flux', 'bath' or {kind = 'bath', u_bath = ...}")
-
-
 class PrescribedSurface:
     """Surface fluxes set from outside before each step (the multi-gel world's exchange)."""
 

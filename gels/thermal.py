@@ -97,20 +97,6 @@ class ThermalChemistry(PassiveChemistry):  # pi_int = 0: the gel is purely therm
                                   require_finite("chemistry.start_temperature", start_temperature))
         self.temperature = None
 
-    @classmethod
-    def from_scene(cls, table, seed=None):
-        table = dict(table)
-        table.pop("kind", None)
-        allowed = {"interface_height", "heating_rate", "cooling_time", "ambient", "gate",
-                   "start_temperature"}
-        for key in table:
-            if key not in allowed:
-                raise ParameterError(f"chemistry.{key}", table[key], f"one of {sorted(allowed)}")
-        for key in ("interface_height", "heating_rate", "cooling_time"):
-            if key not in table:
-                raise ParameterError(f"chemistry.{key}", None, "a number (required)")
-        return cls(**table)
-
     def attach(self, gel):
         if gel.filaments is None:
             raise ParameterError("filaments", None, "a thermal gel needs filaments (their tips heat it)")

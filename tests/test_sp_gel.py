@@ -125,9 +125,9 @@ def test_temperature_outside_liquid_water_is_refused():
 
 
 def test_unknown_mask_file_is_refused():
-    from gels.light import light_from_mapping
+    from experiments.scene_chemistry import light_from_table
     with pytest.raises(ParameterError, match="light.mask"):
-        light_from_mapping({"kind": "mask", "mask": "/no/such/mask.npy"})
+        light_from_table({"kind": "mask", "mask": "/no/such/mask.npy"})
 
 
 def test_scenes_give_the_measured_dh_and_ds_and_the_code_divides_by_k():
