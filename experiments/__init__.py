@@ -1,2 +1,2 @@
-"""Scenes (TOML files shipped here), single runs, the ensemble runner, accuracy and
-benchmark studies, and the ``chemotaxis`` command line."""
+"""Scenes (TOML files shipped here), single runs, the ensemble runner and the ``chemotaxis``
+command line.  The studies and benchmarks live in :mod:`studies`."""

@@ -111,20 +111,20 @@ def _cmd_ensemble(args) -> int:
 
 
 def _cmd_accuracy(args) -> int:
-    from experiments.accuracy import main as accuracy_main
+    from studies.accuracy import main as accuracy_main
     accuracy_main([args.scene, "--t-end", str(args.t_end), "--repeats", str(args.repeats),
                    "--out", args.out])
     return 0
 
 
 def _cmd_stability(args) -> int:
-    from experiments.stability import main as stability_main
+    from studies.stability import main as stability_main
     stability_main()
     return 0
 
 
 def _cmd_bench(args) -> int:
-    from experiments.bench import main as bench_main
+    from studies.bench import main as bench_main
     bench_main(["--json", args.json] + (["--quick"] if args.quick else []))
     return 0
 

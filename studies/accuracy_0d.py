@@ -5,33 +5,26 @@ against scipy's Radau (rtol 1e-10, atol 1e-14) versus dt, the steps per period
 and the wall time per period at a period error of 1e-3, and the ratio of steps
 explicit Euler / Rosenbrock.
 
-Run from the repository root:  python experiments/accuracy_0d.py [--quick]
+    python -m studies.accuracy_0d [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-try:
-    import gels  # noqa: F401
-except ImportError:  # run as a script from a checkout: put the repository root on the path
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from analysis.oscillation import upward_crossings  # noqa: E402
-from gels.bz_params import BZParams  # noqa: E402
-from gels.bz_reaction import (  # noqa: E402
+from analysis.oscillation import upward_crossings
+from gels.bz_params import BZParams
+from gels.bz_reaction import (
     check_reaction_state,
     integrate_reaction,
     radau_reference_0d,
     reaction_dt_limit,
 )
-from gel_errors import StabilityError  # noqa: E402
+from gel_errors import StabilityError
 
 THRESHOLD = 0.05       # u on the upstroke of the spike
 T_TRANSIENT = 60.0     # the first period from (0.01, 0.01) is 0.5 % long

@@ -8,7 +8,7 @@ seconds per T0, simulated T0 per wall-clock minute, and the split into gels
 hand-over), contact and recording; the rest is checks, limits and the budget.
 Threads: numba's default (all cores) unless ``--threads`` is given.
 
-    python -m experiments.bench_world [--scenes four-square two-gels] [--span 20]
+    python -m studies.bench_world [--scenes four-square two-gels] [--span 20]
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ float32; no ``snapshots`` or ``frames`` group.  The manifest is copied unchanged
 coarser cadence: keep ``every`` small enough to resolve the oscillation, 2 T0 for periods
 near 40 T0).  Each file records ``compacted_every`` and ``compacted_from`` in its attributes.
 
-    python -m experiments.compact_results SRC_DIR DST_DIR [--every 2]
+    python -m studies.compact_results SRC_DIR DST_DIR [--every 2]
 """
 
 from __future__ import annotations
