@@ -1,5 +1,5 @@
 """Dependencies point one way: no runtime package imports the studies, and the simulation
-and analysis packages import neither the studies nor experiments (README, "Packages")."""
+and analysis packages import neither the studies nor experiments (README, "What it does" and "Design")."""
 
 import ast
 from pathlib import Path
