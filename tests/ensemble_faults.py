@@ -16,14 +16,23 @@ from pathlib import Path
 
 
 @dataclass(frozen=True)
-class DieWhileWriting:
-    """The replica for ``seed`` leaves a half-written temporary file and exits."""
+class _Fault:
+    """A fault that strikes the replica for ``seed`` and no other."""
 
     seed: int
 
     def __call__(self, seed: int) -> None:
-        if seed != self.seed:
-            return
+        if seed == self.seed:
+            self.install()
+
+    def install(self) -> None:
+        raise NotImplementedError
+
+
+class DieWhileWriting(_Fault):
+    """The replica leaves a half-written temporary file and exits."""
+
+    def install(self) -> None:
         import experiments.run as run_module
         import experiments.world_run as world_run_module
 
@@ -37,15 +46,10 @@ class DieWhileWriting:
         run_module.write_dataset = world_run_module.write_dataset = dying_writer
 
 
-@dataclass(frozen=True)
-class DieAfterCheckpoint:
-    """The replica for ``seed`` exits right after its first checkpoint is saved."""
+class DieAfterCheckpoint(_Fault):
+    """The replica exits right after its first checkpoint is saved."""
 
-    seed: int
-
-    def __call__(self, seed: int) -> None:
-        if seed != self.seed:
-            return
+    def install(self) -> None:
         import chemotaxis.checkpoint as checkpoint_module
 
         save = checkpoint_module.save_checkpoint
