@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from contextlib import contextmanager
 
 import numba
 import numpy as np
@@ -52,6 +53,7 @@ from gels.checks import check_mechanics
 from gels.constitutive import mobility
 from gel_errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
+from gels.simulation import Callback, Simulation, steps_of
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
                           outer_threads, threads_for)
@@ -131,7 +133,7 @@ class World:
         self._occupied_cells = self._occupied_start = None  # labelled cells per gel (CSR)
         self._grid_finite_at = None  # (step, u assignments) the last budget pass answered
         self._grid_finite = False
-        self._threads_held = False  # inside run(): its thread block holds for every step
+        self._threads_held = False  # inside stepping(): its thread block holds for every step
         self._largest_elements = max(g.mesh.n_elements for g in self.gels)
         self._chooser = None
         #: items the last step visited, by part (the scaling test checks they grow linearly
@@ -462,46 +464,57 @@ class World:
         b["max_step_residual"] = max(b["max_step_residual"], abs(residual) / scale)
 
     def run(self, t_end, record_every=None, recorder=None, every=None, stop=None):
-        """Step until ``t_end`` (absolute time, so a restored world continues).
+        """Step until ``t_end`` (absolute time, so a restored world continues); a shorthand
+        for :class:`gels.simulation.Simulation`.
 
         ``recorder(world)`` runs at t = 0 and every ``record_every``; ``every`` is an
-        optional ``(n_steps, callback)`` pair (checkpoints), called after recording.
-        ``stop()``, when given, is asked after every whole step (and its recording and
-        checkpoint); a true answer ends the run there, in a consistent state.
+        optional ``(n_steps, callback)`` pair (checkpoints), called after recording and
+        not at the end.  ``stop()``, when given, is asked after every whole step (and its
+        recording and checkpoint); a true answer ends the run there, in a consistent state.
         """
-        n_end = int(round(require_finite("t_end", t_end) / self.dt))
-        rec_every = max(1, int(round((record_every or self.dt) / self.dt)))
-        if recorder is not None and self.step_count == 0:
-            self._ensure_geometry()
-            recorder(self)
-        # one thread block for the whole run (setting the count per step costs microseconds)
+        callbacks = []
+        if recorder is not None:
+            callbacks.append(Callback(recorder, steps_of(record_every, self.dt)))
+        if every is not None:
+            callbacks.append(Callback(every[1], every[0], at_start=False, at_stop=False,
+                                      geometry=False))
+        return Simulation(self, t_end, callbacks, stop=stop).run()
+
+    # -- the model protocol of gels.simulation ----------------------------------
+    @contextmanager
+    def stepping(self):
+        """One thread block for a stretch of steps (setting the count per step costs
+        microseconds); yields the function that advances one whole step, choosing the
+        thread count between steps when :meth:`_thread_chooser` gives a chooser."""
         with threads_for(self._largest_gel()):
             self._threads_held = True
             chooser = self._thread_chooser()
-            current = numba.get_num_threads()
+            current = [numba.get_num_threads()]
+
+            def advance():
+                if chooser is None:
+                    self.step()
+                    return
+                n = chooser.threads()
+                if n != current[0]:
+                    numba.set_num_threads(n)
+                    current[0] = n
+                plain = self.step_count % self.limit_every != 0  # no limit estimate
+                t = _time.perf_counter()
+                self.step()
+                chooser.record(_time.perf_counter() - t, plain)
+
             try:
-                while self.step_count < n_end:
-                    if chooser is None:
-                        self.step()
-                    else:
-                        n = chooser.threads()
-                        if n != current:
-                            numba.set_num_threads(n)
-                            current = n
-                        plain = self.step_count % self.limit_every != 0  # no limit estimate
-                        t = _time.perf_counter()
-                        self.step()
-                        chooser.record(_time.perf_counter() - t, plain)
-                    if recorder is not None and self.step_count % rec_every == 0:
-                        self._ensure_geometry()
-                        recorder(self)
-                    if every is not None and self.step_count % every[0] == 0 \
-                            and self.step_count < n_end:
-                        every[1](self)
-                    if stop is not None and stop():
-                        break
+                yield advance
             finally:
                 self._threads_held = False
+
+    def ensure_geometry(self):
+        for g in self.gels:
+            g.ensure_geometry()
+
+    def finish(self):
+        """Nothing to do when a run ends (each step ran its checks on schedule)."""
 
     def _thread_chooser(self):
         """A :class:`gels.threads.ThreadChooser` for a world whose gels got one thread
@@ -514,8 +527,3 @@ class World:
         if chooser is None or chooser.most != most:
             chooser = self._chooser = ThreadChooser(most)
         return chooser
-
-    def _ensure_geometry(self):
-        for g in self.gels:
-            g.ensure_geometry()
-

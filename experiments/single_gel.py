@@ -19,6 +19,7 @@ from experiments.scenes import require_keys
 from gels import Gel, GelParams, box_mesh
 from experiments.world_scene import number_list
 from gel_errors import ParameterError, StabilityError, require_finite
+from gels.simulation import Simulation, steps_of
 from gels.stepping import SingleGelStepper
 
 RUN_KEYS = {"dt", "t_end", "record_every", "mechanics_substeps", "check_every", "limit_every",
@@ -125,14 +126,17 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
         if chem_record is not None:
             for key, value in chem_record(gel).items():
                 rows.setdefault(key, []).append(value)
-        if progress is not None:
-            progress(s)
 
     start = _time.perf_counter()
     stop_reason = "t_end reached"
     error = None
     try:
-        stepper.run(run.get("t_end", 100.0), run.get("record_every", 1.0), recorder, stop=stop)
+        simulation = Simulation(stepper, run.get("t_end", 100.0), stop=stop)
+        record_every = steps_of(run.get("record_every", 1.0), stepper.dt)
+        simulation.add(recorder, record_every)
+        if progress is not None:
+            simulation.add(progress, record_every, geometry=False)
+        simulation.run()
     except StabilityError as err:
         stop_reason = f"stopped by a failed check at t = {stepper.time:.6g}: {err}"
         error = err

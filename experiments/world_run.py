@@ -19,6 +19,7 @@ from experiments.run import finish, stop_reason_for, world_attributes
 from experiments.run_checks import check_interval
 from experiments.stopping import StopSignals
 from gel_errors import StabilityError
+from gels.simulation import Simulation, steps_of
 
 
 def _start(about, ckpt, resuming, quiet):
@@ -54,14 +55,7 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
     world, recorder, run, wall_before, extra, identity = _start(about, ckpt, resuming, quiet)
     t_end = run["t_end"]
     progress = Progress(t_end, not quiet, start_time=world.time, observer=observer)
-    every_steps = None
-    if checkpoint_every:
-        every_steps = max(1, int(round(checkpoint_every / world.dt)))
     start = _time.perf_counter()
-
-    def record(w):
-        recorder(w)
-        progress(w.time)
 
     def save(w):
         ckpt_module.save_checkpoint(ckpt, w, recorder, {
@@ -71,9 +65,14 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
     stop_reason, error, saved, signum = "t_end reached", None, None, None
     with StopSignals() as signals:  # a signal while writing waits for the file
         try:
-            world.run(t_end, run.get("record_every", 1.0), record,
-                      every=(every_steps, save) if every_steps else None,
-                      stop=signals.requested)
+            simulation = Simulation(world, t_end, stop=signals.requested)
+            record_every = steps_of(run.get("record_every", 1.0), world.dt)
+            simulation.add(recorder, record_every)
+            simulation.add(lambda w: progress(w.time), record_every, geometry=False)
+            if checkpoint_every:
+                simulation.add(save, steps_of(checkpoint_every, world.dt), at_start=False,
+                               at_stop=False, geometry=False)
+            simulation.run()
         except StabilityError as err:
             stop_reason = f"stopped by a failed check at t = {world.time:.6g}: {err}"
             error = err

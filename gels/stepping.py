@@ -17,18 +17,20 @@ estimate about 120 force evaluations).  In a scene's ``[run]`` table
 ``limit_phi_change = false`` (the default) leaves it off.  The chemistry's own
 limits (``dt_limits``: transport, and the reaction for explicit Euler) are checked
 at the same times; :attr:`limits` holds them all and :attr:`binding_limit` names
-the smallest.  The multi-gel world in :mod:`chemotaxis` has its own loop; this one
-is for a lone gel.
+the smallest.  The loop around the steps, with its stop time and callbacks, is
+:class:`gels.simulation.Simulation`, the same for a lone gel and a world.
 """
 
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 
 import numpy as np
 
 from gels.checks import check_dt, check_mechanics, mechanical_dt_limit
 from gel_errors import ParameterError, require_finite
+from gels.simulation import Callback, Simulation, steps_of
 from gels.threads import threads_for
 
 
@@ -128,25 +130,28 @@ class SingleGelStepper:
         check_mechanics(gel, step=self.step_count, time=self.time, label=self.label)
         gel.chemistry.check(gel, step=self.step_count, time=self.time, label=self.label)
 
+    # -- the model protocol of gels.simulation ------------------------------
+    @contextmanager
+    def stepping(self):
+        """A stretch of steps; each step holds its own thread block (:meth:`step`)."""
+        yield self.step
+
+    def ensure_geometry(self) -> None:
+        self.gel.ensure_geometry()
+
+    def finish(self) -> None:
+        """The state the loop ends on is checked too."""
+        self.gel.ensure_geometry()
+        self._check()
+
     def run(self, t_end, record_every=None, recorder=None, stop=None):
-        """Step until ``t_end``; call ``recorder(stepper)`` at t = 0 and every ``record_every``.
+        """Step to the absolute time ``t_end``; call ``recorder(stepper)`` at t = 0 and
+        every ``record_every`` (a shorthand for :class:`gels.simulation.Simulation`).
 
         ``stop()``, when given, is asked after every whole step; a true answer ends the
         run there (the state is checked as at the end).
         """
-        t_end = require_finite("t_end", t_end)
-        if t_end < 0.0:
-            raise ParameterError("t_end", t_end, "t_end >= 0")
-        n_steps = int(round(t_end / self.dt))
-        every = max(1, int(round((record_every or self.dt) / self.dt)))
-        if recorder is not None and self.step_count == 0:
-            recorder(self)
-        for _ in range(n_steps):
-            self.step()
-            if recorder is not None and self.step_count % every == 0:
-                self.gel.ensure_geometry()
-                recorder(self)
-            if stop is not None and stop():
-                break
-        self.gel.ensure_geometry()
-        self._check()  # the final state is checked too
+        callbacks = []
+        if recorder is not None:
+            callbacks.append(Callback(recorder, steps_of(record_every, self.dt)))
+        return Simulation(self, t_end, callbacks, stop=stop).run()

@@ -67,7 +67,7 @@ def test_photomask_collapses_lit_regions_with_sharp_edges_and_dark_restores():
     order = np.argsort(x)
     assert np.max(np.abs(np.diff(chem.c[order]))) > 0.5
     chem.light = None
-    stepper.run(1500.0)
+    stepper.run(1800.0)  # 1500 T0 more, in the dark (run stops at an absolute time)
     gel.ensure_geometry()
     # flat again: back to the uniform dark equilibrium
     np.testing.assert_allclose(gel.element_phi, gel.element_phi.mean(), rtol=1e-2)
@@ -94,8 +94,8 @@ def test_swept_stripe_moves_the_sample_against_the_light_more_with_every_pass():
     stepper = SingleGelStepper(gel, 0.1, mechanics_substeps="auto")
     x0 = gel.centroid[0]
     shifts = []
-    for n_pass in (1, 2):
-        stepper.run(400.0 * n_pass)  # one pass of the stripe every 400 T0
+    for t_end in (400.0, 1200.0):  # the times of the measurements above (absolute)
+        stepper.run(t_end)
         gel.ensure_geometry()
         shifts.append(gel.centroid[0] - x0)
     assert shifts[0] < -0.3  # against the light (which moves along +x)
