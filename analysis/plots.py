@@ -288,22 +288,25 @@ _TOP_FACE = (4, 5, 7, 6)
 
 
 def plot_top_view(source, path=None, snap_index: int = -1, variable: str = "element_phi",
-                  title: str | None = None) -> Figure:
-    """Coloured top view of a lone gel (the review's Figs. 2-3): the top faces of the
-    uppermost element layer, coloured by ``variable`` (phi by default).
+                  title: str | None = None, gel: int = 0) -> Figure:
+    """Coloured top view of one gel (the review's Figs. 2-3 for a lone gel): the top faces
+    of the uppermost element layer, coloured by ``variable`` (phi by default).
 
     ``source`` is a run file or its ``snapshots`` group (needs ``node_positions``,
-    ``element_nodes``, ``element_centroid_lattice`` and the variable).
+    ``element_nodes``, ``element_centroid_lattice`` and the variable); ``gel`` picks
+    the gel of a run of several.
     """
     from matplotlib.collections import PolyCollection
     snap = xr.open_dataset(source, group="snapshots") if isinstance(source, (str, Path)) else source
     for name in ("node_positions", "element_nodes", "element_centroid_lattice", variable):
         if name not in snap:
             raise ValueError(f"snapshots have no {name!r}: run with run.snapshot_every set")
+    if "gel" in snap.dims:
+        snap = snap.isel(gel=gel)
     pos = snap["node_positions"].values[snap_index]
     nodes = snap["element_nodes"].values.astype(int)
     lattice = snap["element_centroid_lattice"].values.astype(int)
-    top = lattice[:, 2] == lattice[:, 2].max()
+    top = (lattice[:, 2] == lattice[:, 2].max()) & (nodes[:, 0] >= 0)  # -1: padding
     polys = pos[nodes[top][:, list(_TOP_FACE)], :2]
     values = snap[variable].values[snap_index][top]
     fig, ax = _figure((6.0, 5.0))

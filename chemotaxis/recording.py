@@ -1,19 +1,26 @@
-"""Recording a world run into an xarray Dataset (README, "Output").
+"""Recording a run, a lone gel or a world, into one dataset layout (README, "Output").
 
-Time series on the recording schedule: ``centroid(time, gel, axis)``,
-``orientation(time, gel)`` (in-plane angle of each gel's body frame, unwrapped,
-radians), ``mean_u``, ``mean_v``, ``mean_phi``, ``volume`` (time, gel), and the
-activator budget (in gels, in solution, cumulative reaction in gels and in the
-solution, cumulative loss at the walls, cumulative residual and the largest
-relative residual of a single step).  Snapshots at a lower cadence: the floor
-layer of the solution ``snapshot_u_floor(snap_time, x, y)`` in the root group,
-and full fields (node positions, element u, v, phi, the whole solution u) in the
-netCDF group ``snapshots``.  Gels of different sizes are padded with NaN.
+:class:`RunRecorder` is called on the recording schedule with the model (a
+:class:`chemotaxis.world.World` or a :class:`gels.stepping.SingleGelStepper`: both have
+``gels``, ``time``, ``grid`` (None for a lone gel) and ``budget`` (None when the gels
+carry no u)).  Per record it keeps, for every gel:
 
-At every record, ``surface_gap(time, gel, gel_other)`` (L0, NaN on the diagonal): the
-smallest node-to-surface distance between each pair of gels (:mod:`chemotaxis.surface_gap`),
-from which the analysis decides contact.  With ``frame_every`` the movie frames of
-:mod:`chemotaxis.frames` go into the netCDF group ``frames``.
+* ``centroid(time, gel, axis)``, ``orientation(time, gel)`` (in-plane angle of the gel
+  body, unwrapped, radians), ``mean_phi``, ``min_phi``, ``max_phi`` and ``volume``;
+* whatever the chemistry's ``record`` reports (BZ: ``mean_u``, ``mean_v``,
+  ``amount_u``, ``amount_v``; SP: ``mean_c``; thermal: ``temperature``, the tip
+  heights, ...);
+* ``surface_gap(time, gel, gel_other)`` (L0, NaN on the diagonal): the smallest
+  node-to-surface distance between two gels (:mod:`chemotaxis.surface_gap`);
+
+and, when the model keeps one, the activator budget over time (in gels, in solution,
+cumulative reaction in gels and in the solution, cumulative loss at the walls, the
+cumulative residual and the largest relative residual of one step).  Snapshots come at
+a lower cadence (:mod:`chemotaxis.snapshots`; with a grid also the floor layer of the
+solution ``snapshot_u_floor(snap_time, x, y)`` in the root group), and with
+``frame_every`` the movie frames of :mod:`chemotaxis.frames` go into the group
+``frames``.  :meth:`RunRecorder.datasets` builds the root dataset and its groups, which
+:func:`chemotaxis.output.write_dataset` writes.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ import xarray as xr
 
 from chemotaxis.frames import FrameRecorder
 from chemotaxis.output import dimensionless, scaled
+from chemotaxis.snapshots import snapshot_group, take_snapshot
 from chemotaxis.surface_gap import GelSurface, surface_gaps
 
 BUDGET_NAMES = {"gels": ("amount_u_in_gels", "amount of u in the gels"),
@@ -30,8 +38,37 @@ BUDGET_NAMES = {"gels": ("amount_u_in_gels", "amount of u in the gels"),
                 "reaction_gels": ("reaction_u_in_gels", "cumulative reaction of u in the gels"),
                 "reaction_solution": ("reaction_u_in_solution",
                                       "cumulative reaction of u in the solution"),
-                "wall_loss": ("u_lost_at_walls", "cumulative u lost at the walls"),
+                "wall_loss": ("u_lost_at_walls",
+                              "cumulative u lost at the walls (a lone gel: to its bath)"),
                 "residual": ("budget_residual", "cumulative residual of the u budget")}
+BUDGET = tuple(BUDGET_NAMES) + ("max_step_residual",)
+
+#: units (a model scale, "K", "rad", or None for a pure number) and long name of each
+#: per-gel series; a chemistry's key not listed here is a pure number named after itself
+SERIES = {"orientation": ("rad", "in-plane rotation of the gel body"),
+          "mean_phi": (None, "mean polymer volume fraction"),
+          "min_phi": (None, "smallest polymer volume fraction of an element"),
+          "max_phi": (None, "largest polymer volume fraction of an element"),
+          "volume": ("L0^3", "gel volume"),
+          "mean_u": (None, "mean activator concentration u in the gel"),
+          "mean_v": (None, "mean catalyst oxidation v in the gel"),
+          "amount_u": ("L0^3", "amount of u in the gel"),
+          "amount_v": ("L0^3", "amount of v in the gel"),
+          "mean_c": (None, "mean fraction c of chromophores in the spiro form"),
+          "temperature": ("K", "temperature"),
+          "tip_height": ("L0", "mean height of the filament tips"),
+          "tip_height_min": ("L0", "lowest filament tip"),
+          "tip_height_max": ("L0", "highest filament tip"),
+          "thickness": ("L0", "thickness of the gel layer")}
+
+
+def series_attributes(name: str) -> dict:
+    units, long_name = SERIES.get(name, (None, name.replace("_", " ")))
+    if units is None:
+        return dimensionless(long_name)
+    if units in ("K", "rad"):
+        return {"units": units, "long_name": long_name}
+    return scaled(units, long_name)
 
 
 def _orientation(positions, reference):
@@ -42,155 +79,126 @@ def _orientation(positions, reference):
                             np.sum(r[:, 0] * p[:, 0] + r[:, 1] * p[:, 1])))
 
 
-class WorldRecorder:
-    BUDGET = ("gels", "solution", "reaction_gels", "reaction_solution", "wall_loss",
-              "residual", "max_step_residual")
+class RunRecorder:
+    """Records a model on the recording schedule (module docstring)."""
 
-    def __init__(self, world, snapshot_every=None, frame_every=None):
-        self.world = world
+    def __init__(self, model, snapshot_every=None, frame_every=None):
+        self.model = model
         self.snapshot_every = snapshot_every
-        self.frames = FrameRecorder(world, frame_every) if frame_every else None
-        self.reference = [g.node_positions.copy() for g in world.gels]
-        self.rows = {k: [] for k in ("time", "centroid", "orientation", "mean_u", "mean_v",
-                                     "mean_phi", "volume")}
-        self.budget_rows = {k: [] for k in self.BUDGET}
+        self.frames = FrameRecorder(model, frame_every) if frame_every else None
+        self.reference = [g.node_positions.copy() for g in model.gels]
+        self.rows = {k: [] for k in ("time", "centroid", "orientation", "mean_phi", "min_phi",
+                                     "max_phi", "volume")}
+        self.budget_rows = {k: [] for k in BUDGET} if model.budget is not None else None
+        self.gap_rows = []
         self.snapshots = []
-        self._last_angle = [0.0] * len(world.gels)
-        self._turns = [0.0] * len(world.gels)
+        self._surfaces = [GelSurface(g.mesh) for g in model.gels]
+        self._last_angle = [0.0] * len(model.gels)
+        self._turns = [0.0] * len(model.gels)
         self._next_snapshot = 0.0
 
-    def __call__(self, world):
-        self.rows["time"].append(world.time)
-        cen, ori, mu, mv, mp, vol = [], [], [], [], [], []
-        for gi, g in enumerate(world.gels):
-            cen.append(g.centroid)
-            angle = _orientation(g.node_positions, self.reference[gi])
-            jump = angle - self._last_angle[gi]
-            if jump > np.pi:
-                self._turns[gi] -= 2 * np.pi
-            elif jump < -np.pi:
-                self._turns[gi] += 2 * np.pi
-            self._last_angle[gi] = angle
-            ori.append(angle + self._turns[gi])
-            rec = g.chemistry.record(g)
-            mu.append(rec["mean_u"])
-            mv.append(rec["mean_v"])
-            mp.append(g.mean_phi())
-            vol.append(g.volume)
-        for key, val in (("centroid", cen), ("orientation", ori), ("mean_u", mu),
-                         ("mean_v", mv), ("mean_phi", mp), ("volume", vol)):
-            self.rows[key].append(val)
-        for key in self.BUDGET:
-            self.budget_rows[key].append(world.budget[key])
-        if self.snapshot_every and world.time >= self._next_snapshot - 1e-9:
-            self._snapshot(world)
-            self._next_snapshot += self.snapshot_every
-        self._record_extent(world)
-
-    def _record_extent(self, world):
-        """Surface gaps at every record, and a movie frame when one is due.
-
-        Attributes are created on first use, so a recorder pickled in a checkpoint by an
-        older version resumes (its earlier records get NaN gaps)."""
-        if getattr(self, "_surfaces", None) is None:
-            self._surfaces = [GelSurface(g.mesh) for g in world.gels]
-            self.gap_rows = []
-        self.gap_rows.append(surface_gaps([g.node_positions for g in world.gels],
+    def __call__(self, model):
+        self.rows["time"].append(model.time)
+        per_gel = {k: [] for k in ("centroid", "orientation", "mean_phi", "min_phi", "max_phi",
+                                   "volume")}
+        for gi, g in enumerate(model.gels):
+            per_gel["centroid"].append(g.centroid)
+            per_gel["orientation"].append(self._unwrapped_angle(gi, g))
+            per_gel["mean_phi"].append(g.mean_phi())
+            per_gel["min_phi"].append(float(g.element_phi.min()))
+            per_gel["max_phi"].append(float(g.element_phi.max()))
+            per_gel["volume"].append(g.volume)
+            for key, value in g.chemistry.record(g).items():
+                per_gel.setdefault(key, []).append(value)
+        for key, values in per_gel.items():
+            if key not in self.rows:  # a series this recorder has not kept before: NaN
+                self.rows[key] = [[np.nan] * len(values)] * (len(self.rows["time"]) - 1)
+            self.rows[key].append(values)
+        if self.budget_rows is not None:
+            for key in BUDGET:
+                self.budget_rows[key].append(model.budget[key])
+        self.gap_rows.append(surface_gaps([g.node_positions for g in model.gels],
                                           self._surfaces))
-        if getattr(self, "frames", None) is not None:
-            self.frames(world)
+        if self.snapshot_every and model.time >= self._next_snapshot - 1e-9:
+            self.snapshots.append(take_snapshot(model.time, model.gels, model.grid))
+            self._next_snapshot += self.snapshot_every
+        if self.frames is not None:
+            self.frames(model)
 
-    def _snapshot(self, world):
-        snap = {"time": world.time,
-                "positions": [g.node_positions.copy() for g in world.gels],
-                "u": [g.chemistry.U / g.element_volume for g in world.gels],
-                "v": [g.chemistry.W / g.element_volume for g in world.gels],
-                "phi": [g.element_phi.copy() for g in world.gels]}
-        if world.grid is not None:
-            snap["solution"] = world.grid.u.copy()
-        self.snapshots.append(snap)
+    def __setstate__(self, state):
+        """Resume a recorder that a checkpoint of an earlier version pickled (the world
+        recorder before lone gels shared it): what it did not keep is NaN before the
+        resume."""
+        if "world" in state:
+            state["model"] = state.pop("world")
+            n_records, n_gel = len(state["rows"]["time"]), len(state["reference"])
+            state.setdefault("frames", None)
+            if state.get("_surfaces") is None:
+                state["_surfaces"] = [GelSurface(g.mesh) for g in state["model"].gels]
+                state["gap_rows"] = []
+            state["gap_rows"] = ([np.full((n_gel, n_gel), np.nan)]
+                                 * (n_records - len(state["gap_rows"])) + state["gap_rows"])
+            state["snapshots"] = [
+                {"time": s["time"], "positions": s["positions"], "solution": s.get("solution"),
+                 "fields": [{"element_u": u, "element_v": v, "element_phi": phi}
+                            for u, v, phi in zip(s["u"], s["v"], s["phi"])]}
+                for s in state["snapshots"]]
+        self.__dict__.update(state)
+
+    def _unwrapped_angle(self, gi, gel) -> float:
+        angle = _orientation(gel.node_positions, self.reference[gi])
+        jump = angle - self._last_angle[gi]
+        if jump > np.pi:
+            self._turns[gi] -= 2 * np.pi
+        elif jump < -np.pi:
+            self._turns[gi] += 2 * np.pi
+        self._last_angle[gi] = angle
+        return angle + self._turns[gi]
 
     def datasets(self, attrs):
-        n_gel = len(self.world.gels)
+        """``(root dataset, {group name: dataset})`` of everything recorded."""
+        gels, grid = self.model.gels, self.model.grid
+        n_gel = len(gels)
         time = np.asarray(self.rows["time"])
-        data = {
-            "centroid": (("time", "gel", "axis"), np.asarray(self.rows["centroid"]),
-                         scaled("L0", "volume-weighted gel centre")),
-            "orientation": (("time", "gel"), np.asarray(self.rows["orientation"]),
-                            {"units": "rad", "long_name": "in-plane rotation of the gel body"}),
-            "mean_u": (("time", "gel"), np.asarray(self.rows["mean_u"]),
-                       dimensionless("mean activator concentration u in the gel")),
-            "mean_v": (("time", "gel"), np.asarray(self.rows["mean_v"]),
-                       dimensionless("mean catalyst oxidation v in the gel")),
-            "mean_phi": (("time", "gel"), np.asarray(self.rows["mean_phi"]),
-                         dimensionless("mean polymer volume fraction")),
-            "volume": (("time", "gel"), np.asarray(self.rows["volume"]),
-                       scaled("L0^3", "gel volume")),
-        }
-        for key, (name, long_name) in BUDGET_NAMES.items():
-            data[name] = (("time",), np.asarray(self.budget_rows[key]),
-                          scaled("L0^3", long_name))
-        data["budget_max_step_residual"] = (
-            ("time",), np.asarray(self.budget_rows["max_step_residual"]),
-            dimensionless("largest residual of one step relative to the amount of u"))
-        coords = {"time": ("time", time, scaled("T0", "time")), "gel": np.arange(n_gel),
-                  "axis": ["x", "y", "z"]}
-        gaps = np.full((time.size, n_gel, n_gel), np.nan)
-        rows = getattr(self, "gap_rows", [])
-        if rows:
-            gaps[time.size - len(rows):] = np.asarray(rows)
-        data["surface_gap"] = (("time", "gel", "gel_other"), gaps, dict(
+        data = {"centroid": (("time", "gel", "axis"), np.asarray(self.rows["centroid"]),
+                             scaled("L0", "volume-weighted gel centre"))}
+        for key, values in self.rows.items():
+            if key not in ("time", "centroid"):
+                data[key] = (("time", "gel"), np.asarray(values, dtype=float),
+                             series_attributes(key))
+        if self.budget_rows is not None:
+            for key, (name, long_name) in BUDGET_NAMES.items():
+                data[name] = (("time",), np.asarray(self.budget_rows[key]),
+                              scaled("L0^3", long_name))
+            data["budget_max_step_residual"] = (
+                ("time",), np.asarray(self.budget_rows["max_step_residual"]),
+                dimensionless("largest residual of one step relative to the amount of u"))
+        data["surface_gap"] = (("time", "gel", "gel_other"),
+                               np.asarray(self.gap_rows).reshape(time.size, n_gel, n_gel), dict(
             scaled("L0", "smallest node-to-surface distance between two gels"),
             comment="exact below 4 L0; beyond, the distance between bounding boxes"))
-        coords["gel_other"] = ("gel_other", np.arange(n_gel),
-                               dimensionless("the other gel of the pair, a position along gel"))
+        coords = {"time": ("time", time, scaled("T0", "time")), "gel": np.arange(n_gel),
+                  "axis": ["x", "y", "z"],
+                  "gel_other": ("gel_other", np.arange(n_gel),
+                                dimensionless("the other gel of the pair, a position along gel"))}
         groups = {}
-        if getattr(self, "frames", None) is not None and self.frames.rows:
-            groups["frames"] = self.frames.dataset(self.world.grid)
+        if self.frames is not None and self.frames.rows:
+            groups["frames"] = self.frames.dataset(grid)
         if self.snapshots:
             snap_time = np.array([s["time"] for s in self.snapshots])
-            grid = self.world.grid
             if grid is not None:
                 xc, yc, _ = grid.cell_centres()
                 data["snapshot_u_floor"] = (("snap_time", "x", "y"),
-                                            np.array([s["solution"][:, :, 0] for s in self.snapshots]),
+                                            np.array([s["solution"][:, :, 0]
+                                                      for s in self.snapshots]),
                                             dimensionless("u in the floor layer"))
-                coords.update({"snap_time": ("snap_time", snap_time, scaled("T0", "snapshot time")),
+                coords.update({"snap_time": ("snap_time", snap_time,
+                                             scaled("T0", "snapshot time")),
                                "x": ("x", xc, scaled("L0", "cell centre x")),
                                "y": ("y", yc, scaled("L0", "cell centre y"))})
-            groups["snapshots"] = self._snapshot_group(snap_time)
-        ds = xr.Dataset(data, coords=coords, attrs=attrs)
-        return ds, groups
+            groups["snapshots"] = snapshot_group(self.snapshots, gels, grid)
+        return xr.Dataset(data, coords=coords, attrs=attrs), groups
 
-    def _snapshot_group(self, snap_time):
-        gels = self.world.gels
-        nn = max(g.mesh.n_nodes for g in gels)
-        ne = max(g.mesh.n_elements for g in gels)
 
-        def pad(arrays, size, tail=()):
-            out = np.full((len(arrays), size) + tail, np.nan)
-            for i, a in enumerate(arrays):
-                out[i, :a.shape[0]] = a
-            return out
-
-        data = {
-            "node_positions": (("snap_time", "gel", "node", "axis"),
-                               np.array([pad(s["positions"], nn, (3,)) for s in self.snapshots]),
-                               scaled("L0", "node positions")),
-            "element_u": (("snap_time", "gel", "element"),
-                          np.array([pad(s["u"], ne) for s in self.snapshots]),
-                          dimensionless("activator concentration u per element")),
-            "element_v": (("snap_time", "gel", "element"),
-                          np.array([pad(s["v"], ne) for s in self.snapshots]),
-                          dimensionless("catalyst oxidation v per element")),
-            "element_phi": (("snap_time", "gel", "element"),
-                            np.array([pad(s["phi"], ne) for s in self.snapshots]),
-                            dimensionless("polymer volume fraction per element")),
-        }
-        if self.world.grid is not None:
-            data["solution_u"] = (("snap_time", "x", "y", "z"),
-                                  np.array([s["solution"] for s in self.snapshots]),
-                                  dimensionless("activator concentration u in the solution"))
-        return xr.Dataset(data, coords={"snap_time": ("snap_time", snap_time,
-                                                      scaled("T0", "snapshot time")),
-                                        "gel": np.arange(len(gels)), "axis": ["x", "y", "z"]})
+WorldRecorder = RunRecorder
+"""The recorder's earlier name, which the benchmark scripts still use."""

@@ -94,22 +94,37 @@ def finish(ds, out, error, signum, checkpoint=None) -> None:
         raise RunInterrupted(signum, ds.attrs["stop_reason"], out, checkpoint)
 
 
-def seed_attributes(seed: int) -> dict:
+def seed_attributes(seed) -> dict:
+    """The seed and its SeedSequence entropy and spawn key (-1 and empty without a seed)."""
+    if seed is None:
+        return {"seed": -1, "seed_entropy": "", "seed_spawn_key": ""}
     seq = np.random.SeedSequence(seed)
     return {"seed": int(seed), "seed_entropy": str(seq.entropy),
             "seed_spawn_key": str(tuple(seq.spawn_key))}
 
 
-def world_attributes(world, about, recorder_wall, stop_reason, extra) -> dict:
-    scene = about["scene"]
-    return standard_attributes(
-        scene.get("title", about["name"]), scene=about["name"], scene_toml=about["text"],
+def run_attributes(model, about, wall, stop_reason, extra=None) -> dict:
+    """The attributes of a run's dataset, for a lone gel and a world alike (README,
+    "Output"); a world adds its timers and grid, a chemistry its own ``attributes()``."""
+    scene, gels = about["scene"], model.gels
+    chem = gels[0].chemistry
+    values = dict(
+        scene=about["name"], scene_toml=about["text"],
         scene_overrides=" ".join(about["overrides"]), **seed_attributes(about["seed"]),
-        chemistry="bz", integrator=world.gels[0].chemistry.integrator, dt=world.dt,
-        steps=world.step_count, wall_time_s=recorder_wall, stop_reason=stop_reason,
-        dt_limits=", ".join(f"{k} {v:.4g}" for k, v in world.limits.items()),
-        binding_limit=world.binding_limit or "none",
-        max_mechanics_substeps=world.max_substeps_used,
-        timers_s=", ".join(f"{k} {v:.3f}" for k, v in world.timers.items()),
-        n_gels=len(world.gels), grid_shape=str(world.grid.shape), grid_h=world.grid.h, **extra)
-
+        chemistry=chem.name, integrator=getattr(chem, "integrator", "none"), dt=model.dt,
+        steps=model.step_count, wall_time_s=wall, stop_reason=stop_reason,
+        dt_limits=", ".join(f"{k} {v:.4g}" for k, v in model.limits.items()),
+        binding_limit=model.binding_limit or "none",
+        max_mechanics_substeps=model.max_substeps_used, n_gels=len(gels),
+        n_elements=sum(g.mesh.n_elements for g in gels),
+        fallback_elements=sum(getattr(g.chemistry, "fallback_elements", 0) for g in gels),
+        time_scale_s=getattr(chem, "time_scale_s", None),
+        length_scale_m=getattr(chem, "length_scale_m", None))
+    if model.grid is not None:
+        values.update(timers_s=", ".join(f"{k} {v:.3f}" for k, v in model.timers.items()),
+                      grid_shape=str(model.grid.shape), grid_h=model.grid.h)
+    chem_attributes = getattr(chem, "attributes", None)
+    if chem_attributes is not None:
+        values.update(chem_attributes())
+    values.update(extra or {})
+    return standard_attributes(scene.get("title", about["name"]), **values)

@@ -15,7 +15,7 @@ import time as _time
 from chemotaxis.output import write_dataset
 from experiments.progress import Progress
 from experiments.resume import require_reachable_end, require_same_run, run_identity
-from experiments.run import finish, stop_reason_for, world_attributes
+from experiments.run import finish, run_attributes, stop_reason_for
 from experiments.run_checks import check_interval
 from experiments.stopping import StopSignals
 from gel_errors import StabilityError
@@ -25,7 +25,7 @@ from gels.simulation import Simulation, steps_of
 def _start(about, ckpt, resuming, quiet):
     """``(world, recorder, run table, wall time before, extra attributes)``."""
     from chemotaxis.checkpoint import load_checkpoint
-    from chemotaxis.recording import WorldRecorder
+    from chemotaxis.recording import RunRecorder
     from experiments.world_scene import build_world
 
     identity = run_identity(about["name"], about["scene"], about["seed"])
@@ -33,8 +33,8 @@ def _start(about, ckpt, resuming, quiet):
     t_end = float(run.get("t_end", 100.0))
     if not resuming:
         world, run = build_world(about["scene"], about["seed"])
-        recorder = WorldRecorder(world, snapshot_every=run.get("snapshot_every"),
-                                 frame_every=check_interval(run, "frame_every"))
+        recorder = RunRecorder(world, snapshot_every=run.get("snapshot_every"),
+                               frame_every=check_interval(run, "frame_every"))
         return world, recorder, dict(run, t_end=t_end), 0.0, {}, identity
     world, recorder, meta = load_checkpoint(ckpt)
     require_same_run(ckpt, meta.get("identity"), identity)
@@ -84,8 +84,8 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
             if checkpoint_every:
                 save(world)
                 saved = ckpt
-        attrs = world_attributes(world, about, wall_before + _time.perf_counter() - start,
-                                 stop_reason, extra)
+        attrs = run_attributes(world, about, wall_before + _time.perf_counter() - start,
+                               stop_reason, extra)
         ds, groups = recorder.datasets(attrs)
         write_dataset(ds, out, groups)
     if stop_reason == "t_end reached" and ckpt.exists():

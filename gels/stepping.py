@@ -17,7 +17,9 @@ estimate about 120 force evaluations).  In a scene's ``[run]`` table
 ``limit_phi_change = false`` (the default) leaves it off.  The chemistry's own
 limits (``dt_limits``: transport, and the reaction for explicit Euler) are checked
 at the same times; :attr:`limits` holds them all and :attr:`binding_limit` names
-the smallest.  The loop around the steps, with its stop time and callbacks, is
+the smallest.  When the chemistry carries u (BZ), each step also closes the u budget
+(:attr:`budget`, the world's keys: what the reaction made, what the bath took, the
+residual).  The loop around the steps, with its stop time and callbacks, is
 :class:`gels.simulation.Simulation`, the same for a lone gel and a world.
 """
 
@@ -72,6 +74,17 @@ class SingleGelStepper:
         self.max_substeps_used = 1
         self.limits = {}
         self.binding_limit = None
+        self.grid = None  # a lone gel has no solution grid
+        u = getattr(gel.chemistry, "U", None)  # the amounts of u, when the chemistry has them
+        self.budget = None if u is None else {
+            "gels": float(u.sum()), "solution": 0.0, "reaction_gels": 0.0,
+            "reaction_solution": 0.0, "wall_loss": 0.0, "residual": 0.0,
+            "max_step_residual": 0.0}
+
+    @property
+    def gels(self) -> list:
+        """The one gel, as a list (what a recorder of any run reads)."""
+        return [self.gel]
 
     def _refresh_limit(self):
         """Re-estimate the limits; stop if dt exceeds a limit that cannot be sub-cycled."""
@@ -99,9 +112,25 @@ class SingleGelStepper:
         self.max_substeps_used = max(self.max_substeps_used, self.n_sub)
 
     def step(self) -> None:
-        """Advance by dt: checks on the current state, chemistry, then mechanics."""
+        """Advance by dt: checks on the current state, chemistry, then mechanics; then the
+        u budget of the step, when the chemistry carries u."""
         with threads_for(self.gel.mesh.n_elements):
             self._step()
+        if self.budget is not None:
+            self._account()
+
+    def _account(self) -> None:
+        """The u budget of a lone gel: what the reaction made and the bath took since the
+        last step, against the change of the amount (the residual is round-off)."""
+        b, chem = self.budget, self.gel.chemistry
+        amount = float(chem.U.sum())
+        reaction, inflow = chem.last_reaction_change, chem.last_surface_inflow
+        residual = amount - b["gels"] - reaction - inflow
+        b["gels"] = amount
+        b["reaction_gels"] += reaction
+        b["wall_loss"] -= inflow
+        b["residual"] += residual
+        b["max_step_residual"] = max(b["max_step_residual"], abs(residual) / max(abs(amount), 1e-300))
 
     def _step(self) -> None:
         gel = self.gel

@@ -18,12 +18,12 @@ CASES = (("four-square", 8.0), ("sixteen-colony", 3.0))
 
 
 def end_state(name, t_end):
-    from chemotaxis.recording import WorldRecorder
+    from chemotaxis.recording import RunRecorder
     from experiments.scenes import load_scene
     from experiments.world_scene import build_world
     _, scene, _ = load_scene(name)
     world, run = build_world(scene, 0)
-    rec = WorldRecorder(world, snapshot_every=run.get("snapshot_every"))
+    rec = RunRecorder(world, snapshot_every=run.get("snapshot_every"))
     world.run(t_end, run.get("record_every", 1.0), rec)
     out = {"grid_u": world.grid.u.copy(), "labels": world.labels.copy()}
     for gi, g in enumerate(world.gels):

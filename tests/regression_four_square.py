@@ -15,10 +15,10 @@ OVERRIDES = ["run.t_end=4.0", "run.record_every=0.5", "gel.shape=[5,5,5]"]
 def short_run():
     from experiments.scenes import load_scene
     from experiments.world_scene import build_world
-    from chemotaxis.recording import WorldRecorder
+    from chemotaxis.recording import RunRecorder
     _, scene, _ = load_scene("four-square", OVERRIDES)
     world, run = build_world(scene, seed=1)
-    rec = WorldRecorder(world)
+    rec = RunRecorder(world)
     world.run(4.0, 0.5, rec)
     return {"centroid": np.array(rec.rows["centroid"]), "mean_u": np.array(rec.rows["mean_u"]),
             "mean_v": np.array(rec.rows["mean_v"]), "volume": np.array(rec.rows["volume"]),

@@ -44,20 +44,56 @@ def test_same_seed_gives_identical_output_and_another_seed_differs(tmp_path):
     assert a.attrs["seed"] == 5 and "entropy" not in a.attrs["seed_entropy"]
 
 
-def test_world_output_has_the_documented_layout(tmp_path):
-    ds, path = run_scene("gel-in-solution", overrides=["run.t_end=2.0", "run.snapshot_every=1.0"],
-                         out=tmp_path / "w.nc")
+#: the output contract (README, "Output"): what every run with u writes, and its dims
+ROOT_LAYOUT = {"centroid": ("time", "gel", "axis"), "orientation": ("time", "gel"),
+               "mean_u": ("time", "gel"), "mean_v": ("time", "gel"),
+               "mean_phi": ("time", "gel"), "min_phi": ("time", "gel"),
+               "max_phi": ("time", "gel"), "volume": ("time", "gel"),
+               "amount_u_in_gels": ("time",), "amount_u_in_solution": ("time",),
+               "reaction_u_in_gels": ("time",), "reaction_u_in_solution": ("time",),
+               "u_lost_at_walls": ("time",), "budget_residual": ("time",),
+               "budget_max_step_residual": ("time",),
+               "surface_gap": ("time", "gel", "gel_other")}
+SNAPSHOT_LAYOUT = {"node_positions": ("snap_time", "gel", "node", "axis"),
+                   "element_u": ("snap_time", "gel", "element"),
+                   "element_v": ("snap_time", "gel", "element"),
+                   "element_phi": ("snap_time", "gel", "element"),
+                   "element_nodes": ("gel", "element", "corner"),
+                   "element_centroid_lattice": ("gel", "element", "axis")}
+ATTRIBUTES = ("Conventions", "title", "source", "history", "scene", "scene_toml",
+              "scene_overrides", "seed", "seed_entropy", "seed_spawn_key", "chemistry",
+              "integrator", "dt", "steps", "wall_time_s", "stop_reason", "dt_limits",
+              "binding_limit", "max_mechanics_substeps", "n_gels", "n_elements",
+              "fallback_elements", "numba_version", "time_scale_s", "length_scale_m")
+
+
+@pytest.mark.parametrize("scene", ["gel-in-solution", "gel-in-bath"])
+def test_world_output_has_the_documented_layout(tmp_path, scene):
+    """One writer, one schema: a world and a lone BZ gel write the same variables."""
+    ds, path = run_scene(scene, overrides=["run.t_end=2.0", "run.snapshot_every=1.0",
+                                           "run.record_every=0.5"], out=tmp_path / "w.nc")
     back = xr.open_dataset(path)
-    for var, dims in [("centroid", ("time", "gel", "axis")), ("orientation", ("time", "gel")),
-                      ("mean_u", ("time", "gel")), ("volume", ("time", "gel")),
-                      ("amount_u_in_solution", ("time",)), ("budget_residual", ("time",)),
-                      ("snapshot_u_floor", ("snap_time", "x", "y"))]:
-        assert back[var].dims == dims
-    for attr in ("Conventions", "title", "source", "history", "scene_toml", "seed", "integrator",
-                 "dt", "steps", "wall_time_s", "stop_reason", "numba_version", "time_scale_s",
-                 "length_scale_m"):
-        assert attr in back.attrs
+    for var, dims in ROOT_LAYOUT.items():
+        assert back[var].dims == dims, var
+    assert back.sizes["time"] == 5 and back.sizes["gel"] == back.attrs["n_gels"]
+    snaps = xr.open_dataset(path, group="snapshots")
+    for var, dims in SNAPSHOT_LAYOUT.items():
+        assert snaps[var].dims == dims, var
+    assert snaps.sizes["snap_time"] == 3
+    for attr in ATTRIBUTES:
+        assert attr in back.attrs, attr
     assert abs(back.budget_max_step_residual.values[-1]) < 1e-13
+    world = scene == "gel-in-solution"
+    assert ("snapshot_u_floor" in back) == ("solution_u" in snaps) == ("grid_shape" in back.attrs) \
+        == world
+    if world:
+        assert back["snapshot_u_floor"].dims == ("snap_time", "x", "y")
+    else:  # a lone gel's budget: no solution; what the bath takes is the loss at the walls
+        assert (back.amount_u_in_solution.values == 0).all()
+        change = back.amount_u_in_gels.values - back.amount_u_in_gels.values[0]
+        assert back.u_lost_at_walls.values[-1] > 0  # the gel loses u to its bath
+        np.testing.assert_allclose(change, back.reaction_u_in_gels - back.u_lost_at_walls,
+                                   rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("argv,fragment", [

@@ -1,10 +1,12 @@
 """The recorded surface gap between gels against a brute-force numpy reference."""
 
+import pickle
+
 import numpy as np
 import pytest
 
 from chemotaxis.reference import point_triangle_contacts
-from chemotaxis.recording import WorldRecorder
+from chemotaxis.recording import RunRecorder
 from chemotaxis.surface_gap import EXACT_RANGE, GelSurface, surface_gaps
 from experiments.world_scene import build_world
 from gels import box_mesh
@@ -29,7 +31,7 @@ def small_world():
 
 def test_recorded_gap_equals_the_brute_force_reference_on_a_small_world():
     world = small_world()
-    recorder = WorldRecorder(world)
+    recorder = RunRecorder(world)
     recorder(world)
     ds, _ = recorder.datasets({})
     gap = ds["surface_gap"].values[0]
@@ -66,11 +68,30 @@ def test_gap_matches_the_reference_for_random_poses_near_contact():
 
 
 def test_a_recorder_from_an_older_checkpoint_pads_its_earlier_gaps_with_nan():
+    """The state a checkpoint of an earlier version pickled (the world recorder, before
+    gaps, the phi range and lone gels) resumes; what it did not keep is NaN."""
     world = small_world()
-    recorder = WorldRecorder(world)
+    recorder = RunRecorder(world, snapshot_every=1.0)
     recorder(world)
-    del recorder._surfaces, recorder.gap_rows, recorder.frames   # as pickled before gaps
+    state = pickle.loads(pickle.dumps(recorder)).__dict__
+    state["world"] = state.pop("model")
+    for key in ("_surfaces", "gap_rows", "frames"):
+        del state[key]
+    for key in ("min_phi", "max_phi", "amount_u", "amount_v"):
+        del state["rows"][key]
+    state["snapshots"] = [{"time": s["time"], "positions": s["positions"],
+                           "solution": s["solution"],
+                           "u": [f["element_u"] for f in s["fields"]],
+                           "v": [f["element_v"] for f in s["fields"]],
+                           "phi": [f["element_phi"] for f in s["fields"]]}
+                          for s in state["snapshots"]]
+    old = RunRecorder.__new__(RunRecorder)
+    old.__setstate__(state)
+    old.model = world
     world.time = 1.0
-    recorder(world)
-    gap = recorder.datasets({})[0]["surface_gap"].values
+    old(world)
+    ds, groups = old.datasets({})
+    gap = ds["surface_gap"].values
     assert np.isnan(gap[0]).all() and np.isfinite(gap[1, 0, 1])
+    assert np.isnan(ds.min_phi.values[0]).all() and np.isfinite(ds.min_phi.values[1]).all()
+    assert groups["snapshots"].element_u.shape[:2] == (2, len(world.gels))
