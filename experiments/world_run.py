@@ -15,16 +15,17 @@ import time as _time
 from chemotaxis.output import write_dataset
 from experiments.progress import Progress
 from experiments.resume import require_reachable_end, require_same_run, run_identity
-from experiments.run import finish, stop_reason_for, world_attributes
+from experiments.run import finish, run_attributes, stop_reason_for
 from experiments.run_checks import check_interval
 from experiments.stopping import StopSignals
 from gel_errors import StabilityError
+from gels.simulation import Simulation, steps_of
 
 
 def _start(about, ckpt, resuming, quiet):
     """``(world, recorder, run table, wall time before, extra attributes)``."""
     from chemotaxis.checkpoint import load_checkpoint
-    from chemotaxis.recording import WorldRecorder
+    from chemotaxis.recording import RunRecorder
     from experiments.world_scene import build_world
 
     identity = run_identity(about["name"], about["scene"], about["seed"])
@@ -32,8 +33,8 @@ def _start(about, ckpt, resuming, quiet):
     t_end = float(run.get("t_end", 100.0))
     if not resuming:
         world, run = build_world(about["scene"], about["seed"])
-        recorder = WorldRecorder(world, snapshot_every=run.get("snapshot_every"),
-                                 frame_every=check_interval(run, "frame_every"))
+        recorder = RunRecorder(world, snapshot_every=run.get("snapshot_every"),
+                               frame_every=check_interval(run, "frame_every"))
         return world, recorder, dict(run, t_end=t_end), 0.0, {}, identity
     world, recorder, meta = load_checkpoint(ckpt)
     require_same_run(ckpt, meta.get("identity"), identity)
@@ -54,14 +55,7 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
     world, recorder, run, wall_before, extra, identity = _start(about, ckpt, resuming, quiet)
     t_end = run["t_end"]
     progress = Progress(t_end, not quiet, start_time=world.time, observer=observer)
-    every_steps = None
-    if checkpoint_every:
-        every_steps = max(1, int(round(checkpoint_every / world.dt)))
     start = _time.perf_counter()
-
-    def record(w):
-        recorder(w)
-        progress(w.time)
 
     def save(w):
         ckpt_module.save_checkpoint(ckpt, w, recorder, {
@@ -71,9 +65,14 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
     stop_reason, error, saved, signum = "t_end reached", None, None, None
     with StopSignals() as signals:  # a signal while writing waits for the file
         try:
-            world.run(t_end, run.get("record_every", 1.0), record,
-                      every=(every_steps, save) if every_steps else None,
-                      stop=signals.requested)
+            simulation = Simulation(world, t_end, stop=signals.requested)
+            record_every = steps_of(run.get("record_every", 1.0), world.dt)
+            simulation.add(recorder, record_every)
+            simulation.add(lambda w: progress(w.time), record_every, geometry=False)
+            if checkpoint_every:
+                simulation.add(save, steps_of(checkpoint_every, world.dt), at_start=False,
+                               at_stop=False, geometry=False)
+            simulation.run()
         except StabilityError as err:
             stop_reason = f"stopped by a failed check at t = {world.time:.6g}: {err}"
             error = err
@@ -85,8 +84,8 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
             if checkpoint_every:
                 save(world)
                 saved = ckpt
-        attrs = world_attributes(world, about, wall_before + _time.perf_counter() - start,
-                                 stop_reason, extra)
+        attrs = run_attributes(world, about, wall_before + _time.perf_counter() - start,
+                               stop_reason, extra)
         ds, groups = recorder.datasets(attrs)
         write_dataset(ds, out, groups)
     if stop_reason == "t_end reached" and ckpt.exists():

@@ -17,18 +17,22 @@ estimate about 120 force evaluations).  In a scene's ``[run]`` table
 ``limit_phi_change = false`` (the default) leaves it off.  The chemistry's own
 limits (``dt_limits``: transport, and the reaction for explicit Euler) are checked
 at the same times; :attr:`limits` holds them all and :attr:`binding_limit` names
-the smallest.  The multi-gel world in :mod:`chemotaxis` has its own loop; this one
-is for a lone gel.
+the smallest.  When the chemistry carries u (BZ), each step also closes the u budget
+(:attr:`budget`, the world's keys: what the reaction made, what the bath took, the
+residual).  The loop around the steps, with its stop time and callbacks, is
+:class:`gels.simulation.Simulation`, the same for a lone gel and a world.
 """
 
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 
 import numpy as np
 
 from gels.checks import check_dt, check_mechanics, mechanical_dt_limit
 from gel_errors import ParameterError, require_finite
+from gels.simulation import Callback, Simulation, steps_of
 from gels.threads import threads_for
 
 
@@ -70,6 +74,17 @@ class SingleGelStepper:
         self.max_substeps_used = 1
         self.limits = {}
         self.binding_limit = None
+        self.grid = None  # a lone gel has no solution grid
+        u = getattr(gel.chemistry, "U", None)  # the amounts of u, when the chemistry has them
+        self.budget = None if u is None else {
+            "gels": float(u.sum()), "solution": 0.0, "reaction_gels": 0.0,
+            "reaction_solution": 0.0, "wall_loss": 0.0, "residual": 0.0,
+            "max_step_residual": 0.0}
+
+    @property
+    def gels(self) -> list:
+        """The one gel, as a list (what a recorder of any run reads)."""
+        return [self.gel]
 
     def _refresh_limit(self):
         """Re-estimate the limits; stop if dt exceeds a limit that cannot be sub-cycled."""
@@ -97,9 +112,25 @@ class SingleGelStepper:
         self.max_substeps_used = max(self.max_substeps_used, self.n_sub)
 
     def step(self) -> None:
-        """Advance by dt: checks on the current state, chemistry, then mechanics."""
+        """Advance by dt: checks on the current state, chemistry, then mechanics; then the
+        u budget of the step, when the chemistry carries u."""
         with threads_for(self.gel.mesh.n_elements):
             self._step()
+        if self.budget is not None:
+            self._account()
+
+    def _account(self) -> None:
+        """The u budget of a lone gel: what the reaction made and the bath took since the
+        last step, against the change of the amount (the residual is round-off)."""
+        b, chem = self.budget, self.gel.chemistry
+        amount = float(chem.U.sum())
+        reaction, inflow = chem.last_reaction_change, chem.last_surface_inflow
+        residual = amount - b["gels"] - reaction - inflow
+        b["gels"] = amount
+        b["reaction_gels"] += reaction
+        b["wall_loss"] -= inflow
+        b["residual"] += residual
+        b["max_step_residual"] = max(b["max_step_residual"], abs(residual) / max(abs(amount), 1e-300))
 
     def _step(self) -> None:
         gel = self.gel
@@ -128,25 +159,28 @@ class SingleGelStepper:
         check_mechanics(gel, step=self.step_count, time=self.time, label=self.label)
         gel.chemistry.check(gel, step=self.step_count, time=self.time, label=self.label)
 
+    # -- the model protocol of gels.simulation ------------------------------
+    @contextmanager
+    def stepping(self):
+        """A stretch of steps; each step holds its own thread block (:meth:`step`)."""
+        yield self.step
+
+    def ensure_geometry(self) -> None:
+        self.gel.ensure_geometry()
+
+    def finish(self) -> None:
+        """The state the loop ends on is checked too."""
+        self.gel.ensure_geometry()
+        self._check()
+
     def run(self, t_end, record_every=None, recorder=None, stop=None):
-        """Step until ``t_end``; call ``recorder(stepper)`` at t = 0 and every ``record_every``.
+        """Step to the absolute time ``t_end``; call ``recorder(stepper)`` at t = 0 and
+        every ``record_every`` (a shorthand for :class:`gels.simulation.Simulation`).
 
         ``stop()``, when given, is asked after every whole step; a true answer ends the
         run there (the state is checked as at the end).
         """
-        t_end = require_finite("t_end", t_end)
-        if t_end < 0.0:
-            raise ParameterError("t_end", t_end, "t_end >= 0")
-        n_steps = int(round(t_end / self.dt))
-        every = max(1, int(round((record_every or self.dt) / self.dt)))
-        if recorder is not None and self.step_count == 0:
-            recorder(self)
-        for _ in range(n_steps):
-            self.step()
-            if recorder is not None and self.step_count % every == 0:
-                self.gel.ensure_geometry()
-                recorder(self)
-            if stop is not None and stop():
-                break
-        self.gel.ensure_geometry()
-        self._check()  # the final state is checked too
+        callbacks = []
+        if recorder is not None:
+            callbacks.append(Callback(recorder, steps_of(record_every, self.dt)))
+        return Simulation(self, t_end, callbacks, stop=stop).run()

@@ -46,26 +46,6 @@ class BathSurface:
         return out
 
 
-def surface_from_mapping(value):
-    """``"no_flux"``, ``"bath"``, or ``{kind = "bath", u_bath = ...}``."""
-    if value is None or value == "no_flux":
-        return NoFluxSurface()
-    if value == "bath":
-        return BathSurface()
-    if isinstance(value, dict):
-        table = dict(value)
-        kind = table.pop("kind", "bath")
-        if kind == "no_flux" and not table:
-            return NoFluxSurface()
-        if kind == "bath":
-            unknown = set(table) - {"u_bath"}
-            if unknown:
-                raise ParameterError(f"surface.{sorted(unknown)[0]}", table[sorted(unknown)[0]],
-                                     "only u_bath for a bath surface")
-            return BathSurface(**table)
-    raise ParameterError("surface", value, "'no_flux', 'bath' or {kind = 'bath', u_bath = ...}")
-
-
 class PrescribedSurface:
     """Surface fluxes set from outside before each step (the multi-gel world's exchange)."""
 
@@ -85,7 +65,7 @@ class GradientBathSurface(BathSurface):
     ``u_out(face) = max(0, u_bath + gradient (x_f - x_origin))`` with ``x_f`` the face's
     mean node x, re-evaluated at every fill so the gradient stays fixed in space while the
     gel moves through it.  Used to ask which face of a gel leads its oscillation and which
-    way the gel migrates in an imposed gradient (``experiments.study_gradient_drift``).
+    way the gel migrates in an imposed gradient (``studies.study_gradient_drift``).
     """
 
     name = "gradient_bath"
