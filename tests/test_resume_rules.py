@@ -24,10 +24,12 @@ def interrupted(tmp_path, monkeypatch):
     from solution_field import SolutionGrid
     out = tmp_path / "k.nc"
     original = SolutionGrid.step
+    fired = []  # once: the Heun coupling runs two solution stages per world step
 
     def step(self, dt, step_index=0, **kwargs):
         original(self, dt, step_index=step_index, **kwargs)
-        if step_index == 40:
+        if step_index == 40 and not fired:
+            fired.append(step_index)
             signal.raise_signal(signal.SIGINT)
 
     with monkeypatch.context() as patch:
@@ -41,7 +43,7 @@ def interrupted(tmp_path, monkeypatch):
 @pytest.mark.parametrize("argv,fragment", [
     (["two-gels"], "scene 'gel-in-solution' -> 'two-gels'"),
     ([SCENE, "--seed", "2"], "seed 1 -> 2"),
-    ([SCENE, "--set", "run.dt=0.01"], "run.dt 0.02 -> 0.01"),
+    ([SCENE, "--set", "run.dt=0.01"], "run.dt 0.025 -> 0.01"),
     ([SCENE, "--t-end", "0.5"], "the checkpoint's time"),
 ])
 def test_resume_with_another_scene_seed_override_or_an_end_passed_is_refused(

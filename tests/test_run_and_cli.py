@@ -136,13 +136,16 @@ def test_command_line_entry_point_runs_the_default_scene(tmp_path):
 
 def _signal_mid_step(monkeypatch, at_step, signum=signal.SIGINT):
     """Deliver ``signum`` to this process inside world step ``at_step``, after the
-    solution step and before the node move (the middle of the step)."""
+    solution step and before the node move (the middle of the step), once: the Heun
+    coupling runs two solution stages per world step."""
     from solution_field import SolutionGrid
     original = SolutionGrid.step
+    fired = []
 
     def step(self, dt, step_index=0, **kwargs):
         original(self, dt, step_index=step_index, **kwargs)
-        if step_index == at_step:
+        if step_index == at_step and not fired:
+            fired.append(step_index)
             signal.raise_signal(signum)
 
     monkeypatch.setattr(SolutionGrid, "step", step)
@@ -152,7 +155,8 @@ def _signal_mid_step(monkeypatch, at_step, signum=signal.SIGINT):
 def test_run_resumed_after_a_signal_mid_step_is_bit_identical(tmp_path, monkeypatch, signum):
     from chemotaxis.checkpoint import checkpoint_path
     from experiments.stopping import RunInterrupted
-    over = ["run.t_end=3.0", "run.snapshot_every=1.0", "run.record_every=0.5"]
+    # dt pinned: the step numbers below are times at dt = 0.02
+    over = ["run.t_end=3.0", "run.snapshot_every=1.0", "run.record_every=0.5", "run.dt=0.02"]
     straight, _ = run_scene("gel-in-solution", seed=2, overrides=over, out=tmp_path / "s.nc")
     out2 = tmp_path / "k.nc"
     with monkeypatch.context() as patch:
