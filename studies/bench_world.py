@@ -7,9 +7,9 @@ seconds per T0, simulated T0 per wall-clock minute, and the split into gels
 (mechanics + chemistry), solution, exchange (probes, fluxes, occupancy and
 hand-over), contact and recording; the rest is checks, limits and the budget.
 Threads: numba's default (all cores) unless ``--threads`` is given.  ``--variant
-LABEL:KEY=VALUE,KEY=VALUE`` (repeatable) runs every scene once per variant, with those
+LABEL:KEY=VALUE;KEY=VALUE`` (repeatable) runs every scene once per variant, with those
 scene overrides, the variants' runs taken in turns so a drifting machine load hits all
-alike (``--variant euler:run.coupling=euler,run.dt=0.02 --variant heun:run.dt=0.04``).
+alike (``--variant 'euler:run.coupling=euler;run.dt=0.02' --variant heun:run.dt=0.025``).
 
     python -m studies.bench_world [--scenes four-square two-gels] [--span 20]
 """
@@ -46,11 +46,12 @@ def bench_scene(name, span=20.0, warmup=2.0, repeats=3, variants=None):
 
 
 def parse_variant(text):
-    """``LABEL:KEY=VALUE,KEY=VALUE`` -> (label, [overrides])."""
+    """``LABEL:KEY=VALUE;KEY=VALUE`` -> (label, [overrides]) (``;`` apart, as values
+    may hold commas)."""
     label, sep, rest = text.partition(":")
     if not sep or not label:
-        raise SystemExit(f"--variant {text!r}: expected LABEL:KEY=VALUE[,KEY=VALUE...]")
-    return label, [item for item in rest.split(",") if item]
+        raise SystemExit(f"--variant {text!r}: expected LABEL:KEY=VALUE[;KEY=VALUE...]")
+    return label, [item for item in rest.split(";") if item]
 
 
 def _one_run(name, span, warmup, overrides=()):
@@ -96,7 +97,7 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--variant", action="append", default=[],
-                    help="LABEL:KEY=VALUE,... scene overrides; repeat to compare variants")
+                    help="LABEL:KEY=VALUE;... scene overrides; repeat to compare variants")
     args = ap.parse_args(argv)
     variants = dict(parse_variant(v) for v in args.variant) or None
     if args.threads:
