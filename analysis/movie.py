@@ -145,13 +145,17 @@ def _figure(frames: MovieFrames):
     return fig, ax, mesh, patches
 
 
-def write_movie(run, out=None, fps: int = FPS) -> tuple[Path, int, MovieFrames]:
+def write_movie(run, out=None, fps: int = FPS, force: bool = False) -> tuple[Path, int, MovieFrames]:
     """Write the movie of ``run`` to ``out`` (default :func:`default_output`); return the
-    path, the number of frames written and the frames read."""
+    path, the number of frames written and the frames read.  An existing ``out`` is
+    replaced only with ``force`` (as ``chemotaxis run`` treats its output)."""
     fps = _check_fps(fps)
     out = Path(out) if out is not None else default_output(run)
     if out.suffix.lower() not in FORMATS:
         raise ParameterError("out", str(out), f"a file name ending in one of {list(FORMATS)}")
+    if out.exists() and not force:
+        raise ParameterError("out", str(out), "a file that does not exist yet (or --force to "
+                             "replace it)")
     frames = movie_frames(run)
     writer = _writer(out, fps)
     n = frames.time.size

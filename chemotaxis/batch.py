@@ -20,7 +20,7 @@ the lone gel uses too (:func:`gels.mechanics.element_range`,
 :func:`chemotaxis.exchange.solution_fluxes`), so every formula is written once.  The
 kernels with a loop over gels run it in parallel (``prange``; each gel's arrays are
 written by one thread only, the integer counts are exact, the spread to the grid is
-serial), so they give the same bits on any thread count (tested); :meth:`World.run`
+serial), so they give the same bits on any thread count (tested); :meth:`World.stepping`
 picks one or all threads by timing (:class:`gels.threads.ThreadChooser`).
 
 A world's gels have the plain BZ chemistry and no filaments (:func:`require_batchable`);

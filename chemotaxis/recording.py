@@ -199,6 +199,3 @@ class RunRecorder:
             groups["snapshots"] = snapshot_group(self.snapshots, gels, grid)
         return xr.Dataset(data, coords=coords, attrs=attrs), groups
 
-
-WorldRecorder = RunRecorder
-"""The recorder's earlier name, which the benchmark scripts still use."""

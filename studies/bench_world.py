@@ -55,12 +55,12 @@ def parse_variant(text):
 
 
 def _one_run(name, span, warmup, overrides=()):
-    from chemotaxis.recording import WorldRecorder
+    from chemotaxis.recording import RunRecorder
     _, scene, _ = load_scene(name, overrides)
     if not is_world_scene(scene):
         raise SystemExit(f"{name} is not a world scene")
     world, run = build_world(scene, 0)
-    recorder = WorldRecorder(world, snapshot_every=run.get("snapshot_every"))
+    recorder = RunRecorder(world, snapshot_every=run.get("snapshot_every"))
     spent = [0.0]
 
     def record(w):

@@ -62,6 +62,12 @@ def test_movie_without_ffmpeg_is_a_gif_with_one_image_per_frame(tiny_run, tmp_pa
     assert Image.open(gif).n_frames == 11
     assert "11 frames" in capsys.readouterr().out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["two.gif", "two.nc"]   # no temporary left
+    # a second movie onto the same file is refused unless --force, and the file stays
+    before = gif.read_bytes()
+    assert main(["movie", str(run), "--fps", "5"]) == 2
+    assert "--force" in capsys.readouterr().err and gif.read_bytes() == before
+    assert main(["movie", str(run), "--fps", "2", "--force"]) == 0
+    assert gif.read_bytes() != before
 
 
 def test_movie_falls_back_to_snapshots_without_frames(tiny_run, tmp_path):
