@@ -6,9 +6,11 @@ surface gaps when recorded), stored as float32 except the time; the floor u snap
 float32; no ``snapshots`` or ``frames`` group.  The manifest is copied unchanged, so
 ``chemotaxis analyze DST`` classifies the compact replicas as it would the originals (at the
 coarser cadence: keep ``every`` small enough to resolve the oscillation, 2 T0 for periods
-near 40 T0).  Each file records ``compacted_every`` and ``compacted_from`` in its attributes.
+near 40 T0).  ``--keep NAME ...`` keeps only those data variables (for long replicas,
+where the whole set would outgrow a results folder).  Each file records
+``compacted_every`` and ``compacted_from`` in its attributes.
 
-    python -m studies.compact_results SRC_DIR DST_DIR [--every 2]
+    python -m studies.compact_results SRC_DIR DST_DIR [--every 2] [--keep centroid ...]
 """
 
 from __future__ import annotations
@@ -24,8 +26,14 @@ import xarray as xr
 from chemotaxis.output import write_dataset
 
 
-def compact_replica(src: Path, dst: Path, every: int) -> Path:
+def compact_replica(src: Path, dst: Path, every: int, keep=None) -> Path:
     with xr.open_dataset(src) as ds:
+        if keep:
+            missing = sorted(set(keep) - set(ds.data_vars))
+            if missing:
+                raise SystemExit(f"--keep: {src.name} has no variable(s) {missing}; it has "
+                                 f"{sorted(ds.data_vars)}")
+            ds = ds[list(keep)]
         small = ds.isel(time=slice(0, None, every)).load()
     for name, var in small.data_vars.items():
         if var.dtype == np.float64:
@@ -37,7 +45,7 @@ def compact_replica(src: Path, dst: Path, every: int) -> Path:
     return write_dataset(small, dst)
 
 
-def compact_folder(src_dir, dst_dir, every: int = 2) -> list[Path]:
+def compact_folder(src_dir, dst_dir, every: int = 2, keep=None) -> list[Path]:
     src_dir, dst_dir = Path(src_dir), Path(dst_dir)
     manifest = json.loads((src_dir / "manifest.json").read_text())
     dst_dir.mkdir(parents=True, exist_ok=True)
@@ -45,7 +53,8 @@ def compact_folder(src_dir, dst_dir, every: int = 2) -> list[Path]:
     for entry in manifest["seeds"].values():
         if entry.get("state") != "done":
             continue
-        written.append(compact_replica(src_dir / entry["file"], dst_dir / entry["file"], every))
+        written.append(compact_replica(src_dir / entry["file"], dst_dir / entry["file"], every,
+                                       keep))
     shutil.copyfile(src_dir / "manifest.json", dst_dir / "manifest.json")
     return written
 
@@ -55,10 +64,12 @@ def main(argv=None):
     ap.add_argument("src", help="ensemble folder with manifest.json")
     ap.add_argument("dst", help="folder for the compact copies")
     ap.add_argument("--every", type=int, default=2, help="keep every N-th record")
+    ap.add_argument("--keep", nargs="+", default=None, metavar="NAME",
+                    help="keep only these data variables (default: all)")
     args = ap.parse_args(argv)
     if args.every < 1:
         ap.error(f"--every: got {args.every}, allowed an integer >= 1")
-    files = compact_folder(args.src, args.dst, args.every)
+    files = compact_folder(args.src, args.dst, args.every, args.keep)
     size = sum(f.stat().st_size for f in files)
     print(f"{len(files)} replicas -> {args.dst} ({size / 1e6:.1f} MB)")
 

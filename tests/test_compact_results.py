@@ -1,0 +1,43 @@
+"""studies.compact_results: every N-th record as float32, the chosen variables, the manifest."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from studies.compact_results import compact_folder
+
+
+@pytest.fixture
+def ensemble(tmp_path):
+    src = tmp_path / "ens"
+    src.mkdir()
+    t = np.arange(0.0, 10.5, 0.5)
+    ds = xr.Dataset({"mean_v": (("time", "gel"), np.random.default_rng(0).random((t.size, 2))),
+                     "volume": (("time", "gel"), np.ones((t.size, 2))),
+                     "steps_done": ((), 7)},
+                    coords={"time": t}, attrs={"title": "fake"})
+    ds.to_netcdf(src / "a-seed0000.nc")
+    manifest = {"seeds": {"0": {"state": "done", "file": "a-seed0000.nc"},
+                          "1": {"state": "running", "file": "a-seed0001.nc"}}}
+    (src / "manifest.json").write_text(json.dumps(manifest))
+    return src, ds
+
+
+def test_compacts_done_replicas_to_every_nth_record_in_float32(ensemble, tmp_path):
+    src, ds = ensemble
+    [out] = compact_folder(src, tmp_path / "small", every=4, keep=["mean_v"])
+    small = xr.open_dataset(out)
+    assert list(small.data_vars) == ["mean_v"]
+    np.testing.assert_array_equal(small.time.values, ds.time.values[::4])
+    assert small.mean_v.dtype == np.float32
+    np.testing.assert_allclose(small.mean_v.values, ds.mean_v.values[::4], rtol=1e-7)
+    assert small.attrs["compacted_every"] == 4 and small.attrs["title"] == "fake"
+    assert (tmp_path / "small" / "manifest.json").read_text() == (src / "manifest.json").read_text()
+
+
+def test_keep_names_a_missing_variable(ensemble, tmp_path):
+    src, _ = ensemble
+    with pytest.raises(SystemExit, match="no variable.*centroid"):
+        compact_folder(src, tmp_path / "small", every=2, keep=["mean_v", "centroid"])
