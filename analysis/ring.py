@@ -10,12 +10,21 @@ ring without touching.  This module measures, for every gel of a replica togethe
   on all gels), ``rotating`` when |omega| exceeds its threshold;
 * the wave around the ring (:func:`analysis.oscillation.wave_direction`) and whether it runs
   against the rotation (the review's pinwheel);
-* the smallest surface gap over the late window when the run recorded ``surface_gap``.
+* the smallest surface gap over the late window when the run recorded ``surface_gap``;
+* ``touch``: how often the ring's neighbours touch.  Each gel's two nearest gels at the
+  start are its ring neighbours; a pair touches in a record when its surface gap is below
+  :data:`analysis.clusters.CONTACT_GAP`; ``touch`` is the smallest, over the neighbour
+  pairs, of the fraction of late records in which the pair touches.  Breathing gels touch
+  while swollen and part while shrunk, so an assembly of oscillating gels is a ring whose
+  every neighbour pair touches for part of each cycle: ``touching`` when ``touch`` is at
+  least :data:`TOUCHING`.  NaN without recorded surface gaps.
 
 Outcome: ``rotating ring`` when the gels turn together (|omega| above the rotation threshold),
 whether or not they came closer; otherwise ``still ring`` when they gathered (the late R more
 than ``GATHERED`` = 1 L0 below the start and not rising faster than ``STALL_RATE``), else
 ``not gathered``.  ``gathered`` is reported apart, for the rotating rings too.
+``touching`` is reported apart as well: a touching rotating ring is the review's pinwheel of
+breathing gels, a touching still ring its non-rotating assembly.
 Every line of the tables starts with ``ring`` so that the section reads apart from the
 outcome table it follows.  Reads datasets only.
 """
@@ -27,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from analysis.clusters import CONTACT_GAP
 from analysis.dataset import LATE_FRACTION, late_window, require_replica, times
 from analysis.oscillation import frequencies, wave_direction
 from analysis.rotation import rotation_summary
@@ -35,6 +45,9 @@ from analysis.rotation import rotation_summary
 GATHERED = 1.0
 #: and R may not be rising faster than this (L0/T0) over the late window
 STALL_RATE = 2e-4
+#: every neighbour pair of a touching ring is in contact in at least this fraction of the
+#: late records (breathing gels of the shipped size touch for about 0.3 of each cycle)
+TOUCHING = 0.1
 
 
 @dataclass
@@ -51,11 +64,42 @@ class RingSummary:
     wave_opposite_rotation: bool | None
     frequency: float
     min_gap_late: float
+    touch: float = float("nan")
+
+    @property
+    def touching(self) -> bool:
+        return bool(self.touch >= TOUCHING)
 
 
 def _radius(ds):
     c = np.asarray(ds["centroid"].transpose("time", "gel", "axis").values[:, :, :2], dtype=float)
     return np.linalg.norm(c - c.mean(axis=1, keepdims=True), axis=2).mean(axis=1)
+
+
+def ring_neighbours(ds: xr.Dataset) -> list[tuple[int, int]]:
+    """The neighbour pairs of the ring: each gel with its two nearest gels at the start."""
+    c = np.asarray(ds["centroid"].transpose("time", "gel", "axis").values[0, :, :2], dtype=float)
+    n = c.shape[0]
+    pairs = set()
+    for i in range(n):
+        d = np.linalg.norm(c - c[i], axis=1)
+        d[i] = np.inf
+        for j in np.argsort(d, kind="stable")[:min(2, n - 1)]:
+            pairs.add((min(i, int(j)), max(i, int(j))))
+    return sorted(pairs)
+
+
+def touch_fraction(ds: xr.Dataset, late) -> float:
+    """Smallest fraction of the ``late`` records in which a neighbour pair touches."""
+    if "surface_gap" not in ds.variables:
+        return float("nan")
+    gap = np.asarray(ds["surface_gap"].transpose("time", "gel", "gel_other").values[late],
+                     dtype=float)
+    fractions = []
+    for i, j in ring_neighbours(ds):
+        pair = np.fmin(gap[:, i, j], gap[:, j, i])   # either way round; NaN only if both are
+        fractions.append(float(np.mean(pair < CONTACT_GAP)))
+    return min(fractions) if fractions else float("nan")
 
 
 def ring_summary(ds: xr.Dataset, late_fraction: float = LATE_FRACTION) -> RingSummary:
@@ -81,16 +125,18 @@ def ring_summary(ds: xr.Dataset, late_fraction: float = LATE_FRACTION) -> RingSu
                                                 and direction in ("ccw", "cw")) else None
     return RingSummary(outcome, gathered, float(radius[0]), float(radius.min()), r_late, rate, rot.omega,
                        rot.chirality, direction, opposite,
-                       float(np.nanmean(freq)) if len(freq) else float("nan"), gap)
+                       float(np.nanmean(freq)) if len(freq) else float("nan"), gap,
+                       touch_fraction(ds, late))
 
 
 def ring_table(summaries, labels) -> str:
     lines = [f"ring {'replica':<36} {'outcome':<14} {'gathered':>8} {'R0':>5} {'Rmin':>5} {'Rlate':>5} {'dR/dt late':>10} "
-             f"{'omega':>9} {'chir':>4} {'wave':>11} {'opposite':>8} {'f':>7} {'gap':>5}"]
+             f"{'omega':>9} {'chir':>4} {'wave':>11} {'opposite':>8} {'f':>7} {'gap':>5} {'touch':>5}"]
     for s, label in zip(summaries, labels):
         lines.append(f"ring {label:<36} {s.outcome:<14} {str(s.gathered):>8} {s.R_start:5.2f} {s.R_min:5.2f} {s.R_late:5.2f} "
                      f"{s.dRdt_late:+10.2e} {s.omega:+9.2e} {s.chirality:>4} {s.wave:>11} "
-                     f"{str(s.wave_opposite_rotation):>8} {s.frequency:7.4f} {s.min_gap_late:5.2f}")
+                     f"{str(s.wave_opposite_rotation):>8} {s.frequency:7.4f} {s.min_gap_late:5.2f} "
+                     f"{s.touch:5.2f}")
     return "\n".join(lines)
 
 
@@ -104,6 +150,13 @@ def ring_statistics(summaries) -> str:
         k = sum(s.outcome == outcome for s in summaries)
         lo, hi = wilson_interval(k, n)
         lines.append(f"ring {outcome:<14} {k:3d}  {k / n if n else float('nan'):.3f}  [{lo:.3f}, {hi:.3f}]")
+    if any(np.isfinite(s.touch) for s in summaries):
+        touching = [s for s in summaries if s.touching]
+        lo, hi = wilson_interval(len(touching), n)
+        turning = sum(s.outcome == "rotating ring" for s in touching)
+        lines.append(f"ring touching rings (every neighbour pair in contact in >= {TOUCHING:g} of "
+                     f"the late records): {len(touching)} of {n} [{lo:.3f}, {hi:.3f}]; rotating "
+                     f"{turning}, still {len(touching) - turning}")
     rotating = [s for s in summaries if s.outcome == "rotating ring"]
     others = [s for s in summaries if s.outcome != "rotating ring"]
     ccw = sum(s.chirality == "ccw" for s in rotating)

@@ -60,3 +60,39 @@ def test_analyze_draws_the_rings_over_time(tmp_path):
     _, figures = analyze(tmp_path, out_dir=tmp_path / "figs", echo=False)
     ring_figure = tmp_path / "figs" / "rings_over_time.png"
     assert ring_figure in figures and ring_figure.stat().st_size > 0
+
+
+def _gaps(t, touching_pairs, duty=0.3, period=40.0):
+    """Surface gaps of four gels: the given pairs touch (gap 0.5) for ``duty`` of each
+    period, every other pair stays 3 L0 apart."""
+    gap = np.full((t.size, 4, 4), 3.0)
+    closed = (t % period) < duty * period
+    for i, j in touching_pairs:
+        gap[closed, i, j] = gap[closed, j, i] = 0.5
+    for i in range(4):
+        gap[:, i, i] = np.nan
+    return gap
+
+
+# square_layout: gels 0 (0,0), 1 (1,0), 2 (0,1), 3 (1,1); the square's edges
+EDGES = [(0, 1), (0, 2), (1, 3), (2, 3)]
+
+
+def test_touch_is_the_least_contact_fraction_over_the_ring_neighbours():
+    ds = _ring(14.0, 12.0, -2e-4, CCW_LAGS)
+    t = ds.time.values
+    touching = ring_summary(ds.assign(surface_gap=(("time", "gel", "gel_other"), _gaps(t, EDGES))))
+    assert touching.touch == pytest.approx(0.3, abs=0.01) and touching.touching
+    # the diagonals touching instead of one edge: the ring is open
+    open_ring = _gaps(t, [(0, 1), (0, 2), (1, 3), (0, 3)])
+    partial = ring_summary(ds.assign(surface_gap=(("time", "gel", "gel_other"), open_ring)))
+    assert partial.touch == 0.0 and not partial.touching
+    assert np.isnan(ring_summary(ds).touch)   # no gaps recorded
+
+
+def test_ring_statistics_counts_touching_rings():
+    from analysis.ring import ring_statistics
+    ds = _ring(14.0, 12.0, -2e-4, CCW_LAGS)
+    gaps = ds.assign(surface_gap=(("time", "gel", "gel_other"), _gaps(ds.time.values, EDGES)))
+    text = ring_statistics([ring_summary(gaps), ring_summary(ds)])
+    assert "touching rings" in text and "1 of 2" in text and "rotating 1, still 0" in text
