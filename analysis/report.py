@@ -26,6 +26,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 from gel_errors import ParameterError
@@ -83,7 +84,8 @@ def _ring_text(runs, figure_paths=None, out_dir=None) -> str:
     """The ring table and its statistics when every run holds four gels (the square); with
     ``figure_paths`` (a list to extend) also the rings' R and angle against time.
     ``runs``: the (path, dataset) pairs analyze already opened."""
-    from analysis.ring import plot_rings, ring_statistics, ring_summary, ring_table
+    from analysis.ring import (outcomes_over_time, plot_rings, ring_statistics, ring_summary,
+                               ring_table)
     if not runs or any("seed" in ds.dims or ds.sizes.get("gel") != 4 for _, ds in runs):
         return ""
     labels = [path.stem for path, _ in runs]
@@ -92,7 +94,12 @@ def _ring_text(runs, figure_paths=None, out_dir=None) -> str:
         folder = Path(out_dir) if out_dir is not None else Path(runs[0][0]).parent
         figure_paths.append(plot_rings(datasets, labels, folder / "rings_over_time.png"))
     summaries = [ring_summary(ds) for ds in datasets]
-    return ring_table(summaries, labels) + "\n" + ring_statistics(summaries)
+    text = ring_table(summaries, labels) + "\n" + ring_statistics(summaries)
+    t_end = min(float(ds.time.values[-1]) for ds in datasets)
+    if t_end >= 4000.0:   # long runs: the counts against time, every 2000 T0
+        text += "\nring outcomes of the runs cut at t_end\n" + outcomes_over_time(
+            datasets, np.arange(2000.0, t_end + 1.0, 2000.0))
+    return text
 
 
 def _regime_maps(paths, out_dir, figures) -> tuple[str, list[Path]]:

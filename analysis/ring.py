@@ -170,6 +170,22 @@ def ring_statistics(summaries) -> str:
     return "\n".join(lines)
 
 
+def outcomes_over_time(datasets, ends) -> str:
+    """The ring outcomes of every replica cut at each time in ``ends`` (each cut classified
+    on its own late window), one line per end: rotating, touching, touching and rotating,
+    touching and still.  A reader sees from it whether the counts have stopped changing."""
+    lines = [f"ring {'t_end':>7} {'rotating':>8} {'touching':>8} {'touch+rot':>9} {'touch+still':>11}"]
+    for end in ends:
+        cut = [ds.sel(time=slice(None, end)) for ds in datasets]
+        summaries = [ring_summary(ds) for ds in cut if ds.sizes["time"] > 8]
+        rotating = [x.outcome == "rotating ring" for x in summaries]
+        touching = [x.touching for x in summaries]
+        both = sum(r and t for r, t in zip(rotating, touching))
+        lines.append(f"ring {end:7.0f} {sum(rotating):8d} {sum(touching):8d} {both:9d} "
+                     f"{sum(touching) - both:11d}")
+    return "\n".join(lines)
+
+
 def ring_angle(ds: xr.Dataset) -> np.ndarray:
     """Mean unwrapped polar angle of the gels about their common centre, from its start (rad)."""
     c = np.asarray(ds["centroid"].transpose("time", "gel", "axis").values[:, :, :2], dtype=float)

@@ -96,3 +96,12 @@ def test_ring_statistics_counts_touching_rings():
     gaps = ds.assign(surface_gap=(("time", "gel", "gel_other"), _gaps(ds.time.values, EDGES)))
     text = ring_statistics([ring_summary(gaps), ring_summary(ds)])
     assert "touching rings" in text and "1 of 2" in text and "rotating 1, still 0" in text
+
+
+def test_outcomes_over_time_count_each_cut_on_its_own_late_window():
+    from analysis.ring import outcomes_over_time
+    ds = _ring(14.0, 12.0, -2e-4, CCW_LAGS)   # starts turning at t = 2000
+    gaps = ds.assign(surface_gap=(("time", "gel", "gel_other"), _gaps(ds.time.values, EDGES)))
+    rows = outcomes_over_time([gaps, ds], [1600.0, 4000.0]).splitlines()
+    assert rows[1].split()[1:] == ["1600", "0", "1", "0", "1"]   # touching, not yet turning
+    assert rows[2].split()[1:] == ["4000", "2", "1", "1", "0"]
