@@ -94,10 +94,15 @@ def _cmd_ensemble(args) -> int:
     where = f"scheduler {args.scheduler}" if args.scheduler else f"{workers or 2} local workers"
     print(f"chemotaxis ensemble: scene {args.scene!r}, {len(seeds)} seeds "
           f"({seeds[0]}..{seeds[-1]}), {where}")
-    result = run_ensemble(args.scene, seeds, args.out, overrides=args.set or [],
-                          t_end=args.t_end, workers=workers, scheduler=args.scheduler,
-                          retry_failed=args.retry_failed, progress=not args.quiet,
-                          checkpoint_every=args.checkpoint_every)
+    try:
+        result = run_ensemble(args.scene, seeds, args.out, overrides=args.set or [],
+                              t_end=args.t_end, workers=workers, scheduler=args.scheduler,
+                              retry_failed=args.retry_failed, progress=not args.quiet,
+                              checkpoint_every=args.checkpoint_every)
+    except KeyboardInterrupt:  # Ctrl-C in the parent: the workers stop with it
+        print(f"chemotaxis: interrupted: finished replicas are kept in {args.out}, running ones "
+              "keep their last checkpoint; the same command resumes", file=sys.stderr)
+        return 130
     print(f"  {result.tally()}")
     print(f"  ran {len(result.ran)} replica(s) in {result.wall_time_s:.1f} s, "
           f"skipped {len(result.skipped)} already done")

@@ -197,3 +197,15 @@ def test_every_variable_has_cf_units_and_a_long_name(tmp_path, scene):
     with xr.open_dataset(path) as ds:
         if "budget_max_step_residual" in ds:
             assert "units_model" not in ds.budget_max_step_residual.attrs
+
+
+def test_ensemble_interrupted_in_the_parent_says_how_to_resume(monkeypatch, tmp_path, capsys):
+    import experiments.ensemble as ensemble
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(ensemble, "run_ensemble", interrupted)
+    assert main(["ensemble", "gel-in-solution", "--seeds", "0:2", "--out", str(tmp_path)]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "the same command resumes" in err and "Traceback" not in err
