@@ -167,7 +167,7 @@ def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi
     "Transport") and the reaction (R 10-13, "BZ reaction").
 
     ``do_transport`` / ``do_reaction`` false leave that part out for every gel (the Heun
-    coupling of :mod:`chemotaxis.coupling` runs the transport in two stages and the
+    coupling, :meth:`chemotaxis.world.World._explicit_heun`, runs the transport in two stages and the
     reaction once); a part left out leaves its outputs (``inflow``, ``reaction_change``,
     ``fallback``) as they were.
 

@@ -104,6 +104,11 @@ class World:
         results do not depend on it); false keeps small gels on one thread
     """
 
+    #: a world pickled before the coupling option existed ran the one-stage step, and
+    #: continues with it; the Heun work arrays are made on first use
+    coupling = "euler"
+    _heun_U = _heun_inflow = None
+
     def __init__(self, gels, grid, contact=None, dt=0.02, mechanics_substeps="auto",
                  safety=0.5, check_every=1, limit_every=500, adaptive_threads=True,
                  coupling="heun"):
@@ -146,7 +151,6 @@ class World:
         self._threads_held = False  # inside stepping(): its thread block holds for every step
         self._largest_elements = max(g.mesh.n_elements for g in self.gels)
         self._chooser = None
-        self._heun_U = self._heun_inflow = None  # work arrays of the Heun coupling
         #: items the last step visited, by part (the scaling test checks they grow linearly
         #: with elements plus cells): labelled cells old and new, stencil cells of the
         #: exchange, surface nodes and triangles of the gel pairs the contact searched
@@ -177,6 +181,8 @@ class World:
         state = self.__dict__.copy()
         state["_batch"] = None  # views do not survive pickling: rebuilt from the gels' arrays
         state["_threads_held"] = False  # a checkpoint is written inside run()
+        state.pop("_heun_U", None)  # work arrays, remade on first use
+        state.pop("_heun_inflow", None)
         return state
 
     def __setstate__(self, state):
@@ -477,7 +483,7 @@ class World:
         means of the stages'."""
         batch = self._batch
         start = self._heun_U
-        if start is None or start.shape != batch.U.shape:
+        if start is None:  # a world's elements are fixed: one allocation
             start = self._heun_U = np.empty_like(batch.U)
             self._heun_inflow = np.empty_like(batch.inflow)
         np.copyto(start, batch.U)

@@ -31,8 +31,8 @@ from gel_errors import StabilityError
 
 LADDERS = {"explicit_euler": [0.0025, 0.00125],
            "rosenbrock": [0.08, 0.04, 0.02, 0.01]}
-#: world scenes also run ROS2 with the Heun coupling (``run.coupling``); the reference and
-#: the two ladders above use the forward-Euler coupling, the scheme of the papers
+#: world scenes also run ROS2 with the Heun coupling (``run.coupling``), which also takes
+#: their reference run; the two ladders above use the forward-Euler coupling
 WORLD_LADDERS = {"rosenbrock+heun": [0.16, 0.08, 0.04, 0.02]}
 COUPLING = {"explicit_euler": "euler", "rosenbrock": "euler", "rosenbrock+heun": "heun"}
 

@@ -17,6 +17,7 @@ alike (``--variant 'euler:run.coupling=euler;run.dt=0.02' --variant heun:run.dt=
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numba
@@ -28,8 +29,8 @@ DEFAULT_SCENES = ("gel-in-solution", "two-gels", "four-square", "eight-row", "si
 
 
 def bench_scene(name, span=20.0, warmup=2.0, repeats=3, variants=None):
-    """Median over ``repeats`` runs of ``span`` T0, each on a freshly built world; one
-    result per variant (``{label: overrides}``, default the scene as it is), the
+    """Median over ``repeats`` runs of ``span`` T0, each on a freshly built world: a list
+    with one result per variant (``{label: overrides}``, default the scene as it is), the
     variants run in turns."""
     variants = variants or {"": []}
     runs = {label: [] for label in variants}
@@ -42,7 +43,7 @@ def bench_scene(name, span=20.0, warmup=2.0, repeats=3, variants=None):
         best = dict(rs[len(rs) // 2], variant=label)
         best["T0_per_min_runs"] = [r["T0_per_min"] for r in rs]
         results.append(best)
-    return results if len(variants) > 1 or "" not in variants else results[0]
+    return results
 
 
 def parse_variant(text):
@@ -103,17 +104,15 @@ def main(argv=None):
     if args.threads:
         numba.set_num_threads(args.threads)
     print(f"scene benchmark, {numba.get_num_threads()} numba threads")
-    import os
     print(f"load average {os.getloadavg()[0]:.2f} at the start")
     print(f"{'variant':>8} {'scene':>16} {'gels':>4} {'elements':>8} {'cells':>7} {'dt':>5} {'sub':>3} "
           f"{'s/T0':>8} {'T0/min':>8} {'gels%':>6} {'sol%':>5} {'exch%':>6} {'cont%':>6} "
           f"{'rec%':>5}   (median of {args.repeats})")
     rows = []
     for name in args.scenes:
-        found = bench_scene(name, args.span, repeats=args.repeats, variants=variants)
-        for r in (found if isinstance(found, list) else [found]):
+        for r in bench_scene(name, args.span, repeats=args.repeats, variants=variants):
             rows.append(r)
-            print(f"{r.get('variant', ''):>8} {r['scene']:>16} {r['gels']:>4} {r['elements']:>8} {r['cells']:>7} {r['dt']:>5} "
+            print(f"{r['variant']:>8} {r['scene']:>16} {r['gels']:>4} {r['elements']:>8} {r['cells']:>7} {r['dt']:>5} "
                   f"{r['substeps']:>3} {r['wall_per_T0']:8.4f} {r['T0_per_min']:8.0f} "
                   f"{100 * r['frac_gels']:6.1f} {100 * r['frac_solution']:5.1f} "
                   f"{100 * r['frac_exchange']:6.1f} {100 * r['frac_contact']:6.1f} "

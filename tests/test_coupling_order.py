@@ -42,3 +42,39 @@ def test_observed_order_of_the_coupling(coupling, order):
     diffs = [np.linalg.norm(a - b) for a, b in zip(fields, fields[1:])]
     observed = np.log2(np.array(diffs[:-1]) / np.array(diffs[1:]))
     assert observed == pytest.approx(order, abs=0.15), observed
+
+
+def _small_world(coupling):
+    _, scene, _ = load_scene("gel-in-solution", ["box.size=[16.0,16.0,10.0]", "gel.shape=[4,4,4]",
+                                                 "gels=[{position=[8.0,8.0]}]",
+                                                 f'run.coupling="{coupling}"'])
+    return build_world(scene, seed=1)[0]
+
+
+def test_a_world_pickled_before_the_coupling_option_continues_with_the_euler_step():
+    import pickle
+    world = _small_world("heun")
+    world.run(0.2)
+    state = pickle.loads(pickle.dumps(world)).__getstate__()
+    for name in ("coupling", "_heun_U", "_heun_inflow"):
+        state.pop(name, None)          # what an earlier version's checkpoint holds
+    old = object.__new__(type(world))
+    old.__setstate__(state)
+    assert old.coupling == "euler"
+    twin = pickle.loads(pickle.dumps(world))
+    twin.coupling = "euler"
+    old.run(0.4)
+    twin.run(0.4)
+    np.testing.assert_array_equal(old.grid.u, twin.grid.u)
+
+
+def test_a_heun_world_resumes_bit_identical_without_its_work_arrays():
+    import pickle
+    straight = _small_world("heun")
+    straight.run(0.2)
+    resumed = pickle.loads(pickle.dumps(straight))
+    assert "_heun_U" not in resumed.__dict__
+    straight.run(0.4)
+    resumed.run(0.4)
+    np.testing.assert_array_equal(resumed.grid.u, straight.grid.u)
+    np.testing.assert_array_equal(resumed.gels[0].chemistry.U, straight.gels[0].chemistry.U)
