@@ -38,6 +38,10 @@ from analysis.dataset import check_positive, positions_3d, require_replica
 
 #: contact if the surface gap (L0) is below this
 CONTACT_GAP = 1.0
+#: breathing gels: a pair is bonded (a ring touching, :mod:`analysis.ring`; a cluster over a
+#: window, :mod:`analysis.breathing`) when in contact in at least this fraction of the
+#: records (breathing gels of the shipped size touch for about 0.3 of each cycle)
+TOUCHING = 0.1
 #: fallback: contact if centroid distance < CONTACT_FACTOR * (half-width_i + half-width_j)
 CONTACT_FACTOR = 1.25
 #: the ``rule`` argument: "auto" takes surface gaps when the dataset has them
@@ -77,7 +81,7 @@ def contact_matrix(positions, half_widths, contact_factor: float = CONTACT_FACTO
     return contact
 
 
-def _canonical(labels: np.ndarray) -> np.ndarray:
+def canonical_labels(labels: np.ndarray) -> np.ndarray:
     """Relabel so that labels appear in order of their lowest gel position."""
     _, first = np.unique(labels, return_index=True)
     order = np.argsort(first)
@@ -152,7 +156,7 @@ def cluster_labels(ds: xr.Dataset, gel_size=None, contact_factor: float = CONTAC
                 labels[t0 + k] = previous[1]
                 continue
             _, raw = connected_components(csr_matrix(contact[k]), directed=False)
-            labels[t0 + k] = _canonical(raw)
+            labels[t0 + k] = canonical_labels(raw)
             previous = (contact[k].copy(), labels[t0 + k].copy())
     attrs = {"contact_rule": used}
     attrs.update({"contact_gap": float(contact_gap)} if used == "surface_gap"

@@ -13,6 +13,10 @@ snapshot when present) are written next to each file as
 histogram) as ``analysis_outcomes.png`` and ``analysis_frequency.png`` in the folder
 of the first file, or all of them in ``out_dir`` if given.
 
+Runs of four gels also get the ring table (:mod:`analysis.ring`); runs of more gels
+with recorded surface gaps get the clusters of breathing gels against time and the
+pinwheels per run (:mod:`analysis.breathing`).
+
 Runs of the thermal gel with filaments (datasets with ``tip_height`` and
 ``temperature``) are not assemblies: each gets a line with its cycle
 (:func:`analysis.homeostat.cycle_summary`) and the figure ``<stem>_homeostat.png``
@@ -102,6 +106,18 @@ def _ring_text(runs, figure_paths=None, out_dir=None) -> str:
     return text
 
 
+def _breathing_text(runs) -> str:
+    """Clusters over time and pinwheels per run (:mod:`analysis.breathing`) when every run
+    holds more than four gels and recorded surface gaps (eight-row, sixteen-colony)."""
+    from analysis.breathing import clusters_over_time, pinwheels_per_run
+    if not runs or any("seed" in ds.dims or ds.sizes.get("gel", 0) <= 4
+                       or "surface_gap" not in ds.variables for _, ds in runs):
+        return ""
+    labels = [path.stem for path, _ in runs]
+    datasets = [ds for _, ds in runs]
+    return clusters_over_time(datasets, labels) + "\n" + pinwheels_per_run(datasets, labels)
+
+
 def _regime_maps(paths, out_dir, figures) -> tuple[str, list[Path]]:
     """The regime-map table and figure of every folder in ``paths`` holding ``map_*.json``."""
     from analysis.regime_map import load_points, map_table, plot_map
@@ -186,6 +202,7 @@ def analyze(paths, *, out_dir=None, figures: bool = True, echo: bool = True,
     text = "\n".join(homeostat_lines + [format_table(table, outcomes)] + notes
                      + ([rings] if (rings := _ring_text(opened, figure_paths if figures else None,
                                                        out_dir)) else [])
+                     + ([bonds] if (bonds := _breathing_text(opened)) else [])
                      + ([map_text] if map_text else []))
     if figures:
         folder = Path(out_dir) if out_dir is not None else opened[0][0].parent

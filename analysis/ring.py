@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from analysis.clusters import CONTACT_GAP
+from analysis.clusters import CONTACT_GAP, TOUCHING
 from analysis.dataset import LATE_FRACTION, late_window, require_replica, times
 from analysis.oscillation import frequencies, wave_direction
 from analysis.rotation import rotation_summary
@@ -45,9 +45,6 @@ from analysis.rotation import rotation_summary
 GATHERED = 1.0
 #: and R may not be rising faster than this (L0/T0) over the late window
 STALL_RATE = 2e-4
-#: every neighbour pair of a touching ring is in contact in at least this fraction of the
-#: late records (breathing gels of the shipped size touch for about 0.3 of each cycle)
-TOUCHING = 0.1
 
 
 @dataclass
