@@ -7,10 +7,14 @@ float32; no ``snapshots`` or ``frames`` group.  The manifest is copied unchanged
 ``chemotaxis analyze DST`` classifies the compact replicas as it would the originals (at the
 coarser cadence: keep ``every`` small enough to resolve the oscillation, 2 T0 for periods
 near 40 T0).  ``--keep NAME ...`` keeps only those data variables (for long replicas,
-where the whole set would outgrow a results folder).  Each file records
+where the whole set would outgrow a results folder).  ``--digits NAME=N`` stores that
+variable rounded to N decimal digits (netCDF's ``least_significant_digit``, which lets
+zlib pack it several times tighter): for the surface gaps of many gels, which the
+analysis compares with a 1 L0 contact gap, two digits are plenty.  Each file records
 ``compacted_every`` and ``compacted_from`` in its attributes.
 
     python -m studies.compact_results SRC_DIR DST_DIR [--every 2] [--keep centroid ...]
+        [--digits surface_gap=2]
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ import xarray as xr
 from chemotaxis.output import write_dataset
 
 
-def compact_replica(src: Path, dst: Path, every: int, keep=None) -> Path:
+def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None) -> Path:
     with xr.open_dataset(src) as ds:
         if keep:
             missing = sorted(set(keep) - set(ds.data_vars))
@@ -40,12 +44,18 @@ def compact_replica(src: Path, dst: Path, every: int, keep=None) -> Path:
             small[name] = var.astype(np.float32)
             small[name].attrs.update(var.attrs)
     small.attrs.update({"compacted_every": int(every), "compacted_from": str(src.name)})
+    digits = dict(digits or {})
+    missing = sorted(set(digits) - set(small.data_vars))
+    if missing:
+        raise SystemExit(f"--digits: {src.name} keeps no variable(s) {missing}")
     for name in list(small.data_vars):
         small[name].encoding = {"zlib": True, "complevel": 4}
+        if name in digits:
+            small[name].encoding["least_significant_digit"] = int(digits[name])
     return write_dataset(small, dst)
 
 
-def compact_folder(src_dir, dst_dir, every: int = 2, keep=None) -> list[Path]:
+def compact_folder(src_dir, dst_dir, every: int = 2, keep=None, digits=None) -> list[Path]:
     src_dir, dst_dir = Path(src_dir), Path(dst_dir)
     manifest = json.loads((src_dir / "manifest.json").read_text())
     dst_dir.mkdir(parents=True, exist_ok=True)
@@ -54,7 +64,7 @@ def compact_folder(src_dir, dst_dir, every: int = 2, keep=None) -> list[Path]:
         if entry.get("state") != "done":
             continue
         written.append(compact_replica(src_dir / entry["file"], dst_dir / entry["file"], every,
-                                       keep))
+                                       keep, digits))
     shutil.copyfile(src_dir / "manifest.json", dst_dir / "manifest.json")
     return written
 
@@ -66,10 +76,18 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=2, help="keep every N-th record")
     ap.add_argument("--keep", nargs="+", default=None, metavar="NAME",
                     help="keep only these data variables (default: all)")
+    ap.add_argument("--digits", nargs="+", default=[], metavar="NAME=N",
+                    help="store NAME rounded to N decimal digits (N from 0 to 7)")
     args = ap.parse_args(argv)
     if args.every < 1:
         ap.error(f"--every: got {args.every}, allowed an integer >= 1")
-    files = compact_folder(args.src, args.dst, args.every, args.keep)
+    digits = {}
+    for item in args.digits:
+        name, _, n = item.partition("=")
+        if not name or not n.isdigit() or not 0 <= int(n) <= 7:
+            ap.error(f"--digits: got {item!r}, allowed NAME=N with N an integer from 0 to 7")
+        digits[name] = int(n)
+    files = compact_folder(args.src, args.dst, args.every, args.keep, digits)
     size = sum(f.stat().st_size for f in files)
     print(f"{len(files)} replicas -> {args.dst} ({size / 1e6:.1f} MB)")
 

@@ -41,3 +41,17 @@ def test_keep_names_a_missing_variable(ensemble, tmp_path):
     src, _ = ensemble
     with pytest.raises(SystemExit, match="no variable.*centroid"):
         compact_folder(src, tmp_path / "small", every=2, keep=["mean_v", "centroid"])
+
+
+def test_digits_round_a_variable_and_a_bad_one_is_named(ensemble, tmp_path):
+    from studies.compact_results import main
+    src, ds = ensemble
+    [out] = compact_folder(src, tmp_path / "small", every=1, digits={"mean_v": 2})
+    small = xr.open_dataset(out)
+    np.testing.assert_allclose(small.mean_v.values, ds.mean_v.values, atol=0.5 * 2.0 ** -6)
+    assert not np.allclose(small.mean_v.values, ds.mean_v.values, atol=1e-4)
+    np.testing.assert_array_equal(small.volume.values, 1.0)
+    with pytest.raises(SystemExit, match="--digits.*centroid"):
+        compact_folder(src, tmp_path / "other", every=1, digits={"centroid": 2})
+    with pytest.raises(SystemExit):
+        main([str(src), str(tmp_path / "third"), "--digits", "mean_v=x"])
