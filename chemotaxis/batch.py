@@ -118,7 +118,7 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
                    element_centroid, element_phi, face_area_vectors, node_velocity,
                    surface_faces, labels, h, nx, ny, nz, u_flat, advect, ut, cells, weights,
                    conductance, solvent_rate, probe_cell, status, flux, direct, dt,
-                   inv_cell_volume, spread=True):
+                   inv_cell_volume, spread=True, stencils=True):
     """One gel's side of the exchange for every gel: the solvent concentration
     ``ut = U / (V (1 - phi))``, ``direct`` zeroed, :func:`chemotaxis.exchange.probe_stencils`
     and :func:`chemotaxis.exchange.solution_fluxes`; then every gel's
@@ -129,7 +129,10 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
     per gel.
     Returns the number of faces that exchange directly with another gel.  ``spread``
     false leaves the grid untouched (the Heun coupling spreads the fluxes after the
-    solution step, :meth:`GelBatch.spread`).
+    solution step, :meth:`GelBatch.spread`).  ``stencils`` false keeps the stencils,
+    conductances, solvent rates and statuses of the last call and recomputes only ``ut``
+    and the fluxes: right when neither the nodes, their velocities nor the occupancy have
+    changed since (the second stage of the Heun coupling), and then the same numbers.
 
     Equation: docs/model.md, "Exchange between gels and solution".
     """
@@ -140,10 +143,11 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
             direct[m] = 0.0
         s0 = face_start[g]
         s1 = face_start[g + 1]
-        probe_stencils(node_positions, element_nodes, element_centroid, element_phi,
-                       face_area_vectors, node_velocity, surface_faces[s0:s1], labels, h, nx,
-                       ny, nz, cells[s0:s1], weights[s0:s1], conductance[s0:s1],
-                       solvent_rate[s0:s1], probe_cell[s0:s1], status[s0:s1])
+        if stencils:
+            probe_stencils(node_positions, element_nodes, element_centroid, element_phi,
+                           face_area_vectors, node_velocity, surface_faces[s0:s1], labels, h,
+                           nx, ny, nz, cells[s0:s1], weights[s0:s1], conductance[s0:s1],
+                           solvent_rate[s0:s1], probe_cell[s0:s1], status[s0:s1])
         solution_fluxes(u_flat, cells[s0:s1], weights[s0:s1], status[s0:s1],
                         conductance[s0:s1], solvent_rate[s0:s1], ut, surface_faces[s0:s1],
                         advect[g], flux[s0:s1])
@@ -453,9 +457,11 @@ class GelBatch:
                                    self.element_phi, self.U, self.W, self.element_volume,
                                    self.element_start, self.q))
 
-    def exchange(self, labels, h, shape, u_flat, dt, inv_cell_volume, spread=True) -> int:
-        """Every gel's probes, fluxes and (unless ``spread`` is false) spread to the grid;
-        returns the number of faces that exchange directly with another gel."""
+    def exchange(self, labels, h, shape, u_flat, dt, inv_cell_volume, spread=True,
+                 stencils=True) -> int:
+        """Every gel's probes (unless ``stencils`` is false: the last call's, see
+        :func:`batch_exchange`), fluxes and (unless ``spread`` is false) spread to the
+        grid; returns the number of faces that exchange directly with another gel."""
         nx, ny, nz = shape
         return int(batch_exchange(self.face_start, self.element_start, self.U,
                                   self.element_volume, self.node_positions, self.element_nodes,
@@ -465,7 +471,7 @@ class GelBatch:
                                   self.advect, self.ut, self.cells, self.weights,
                                   self.conductance, self.solvent_rate, self.probe_cell,
                                   self.status, self.flux, self.direct, dt, inv_cell_volume,
-                                  spread))
+                                  spread, stencils))
 
     def spread(self, u_flat, dt, inv_cell_volume) -> None:
         """Spread ``dt`` times the fluxes of the last exchange to the grid."""

@@ -249,16 +249,17 @@ class World:
             s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
 
     # -- exchange ---------------------------------------------------------------------------
-    def exchange(self, spread=True):
+    def exchange(self, spread=True, stencils=True):
         """Every gel's probes and fluxes, then (unless ``spread`` is false) every gel's
-        spread to the grid, and the direct exchange between touching gels."""
+        spread to the grid, and the direct exchange between touching gels.  ``stencils``
+        false reuses the last call's probes (nodes and occupancy unchanged since)."""
         t = _time.perf_counter()
         grid = self.grid
         u_flat = grid.u.reshape(-1)
         batch = self._batch
         # the direct exchange touches neither the grid nor the fluxes, so it may come after
         if batch.exchange(self.labels, grid.h, grid.shape, u_flat, self.dt,
-                          1.0 / self._cell_volume, spread):
+                          1.0 / self._cell_volume, spread, stencils):
             self._direct_exchange()
         self.work["exchange_cells"] = batch.exchange_cells
         self.timers["exchange"] += _time.perf_counter() - t
@@ -494,7 +495,9 @@ class World:
             # fluxes reach the grid after its step (spread first, the solution step would
             # diffuse the deposit within the stage, an O(dt^2) term per step that makes
             # the mean first order: measured in tests/test_coupling_order.py)
-            self.exchange(spread=False)
+            # the nodes and the occupancy stay put over the explicit part: the second
+            # stage reuses the first stage's probes, weights and conductances
+            self.exchange(spread=False, stencils=stage == 0)
             batch.chemistry(self.dt, self.time, reaction=False)
             self._solution_step()
             batch.spread(self.grid.u.reshape(-1), self.dt, 1.0 / self._cell_volume)

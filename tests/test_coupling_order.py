@@ -78,3 +78,29 @@ def test_a_heun_world_resumes_bit_identical_without_its_work_arrays():
     resumed.run(0.4)
     np.testing.assert_array_equal(resumed.grid.u, straight.grid.u)
     np.testing.assert_array_equal(resumed.gels[0].chemistry.U, straight.gels[0].chemistry.U)
+
+
+def test_the_second_heun_stage_reusing_the_probes_gives_the_same_numbers():
+    # the nodes and the occupancy stay put over the explicit part, so the probes of the
+    # first stage are the second's: a world that recomputes them must agree to the bit
+    reusing = _small_world("heun")
+    recomputing = _small_world("heun")
+    plain = recomputing.exchange
+    recomputing.exchange = lambda spread=True, stencils=True: plain(spread, True)
+    reusing.run(1.0)
+    recomputing.run(1.0)
+    assert reusing.step_count == recomputing.step_count > 10
+    np.testing.assert_array_equal(reusing.grid.u, recomputing.grid.u)
+    np.testing.assert_array_equal(reusing.gels[0].chemistry.U, recomputing.gels[0].chemistry.U)
+    np.testing.assert_array_equal(reusing.gels[0].node_positions,
+                                  recomputing.gels[0].node_positions)
+    # and the reuse is real: after a shift of the nodes the kept weights are stale
+    stale = _small_world("heun")
+    stale.run(0.5)
+    batch = stale._batch
+    before = batch.weights.copy()
+    batch.node_positions[:] += 0.3
+    stale.exchange(spread=False, stencils=False)
+    np.testing.assert_array_equal(batch.weights, before)
+    stale.exchange(spread=False, stencils=True)
+    assert np.abs(batch.weights - before).max() > 0.1
