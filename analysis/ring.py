@@ -160,10 +160,16 @@ def ring_statistics(summaries) -> str:
     lines.append(f"ring chirality of rotating rings: ccw {ccw}, cw {len(rotating) - ccw}")
     opposite = [s.wave_opposite_rotation for s in rotating if s.wave_opposite_rotation is not None]
     lines.append(f"ring wave against the rotation: {sum(opposite)} of {len(opposite)}")
-    if rotating and others:
-        f_rot = np.nanmean([s.frequency for s in rotating])
-        f_oth = np.nanmean([s.frequency for s in others])
-        lines.append(f"ring frequency, rotating / others: {f_rot:.4f} / {f_oth:.4f} = {f_rot / f_oth:.3f}")
+    from analysis.statistics import ratio_of_means_interval
+    for name, a, b in (("rotating / others", rotating, others),
+                       ("touching rotating / touching still",
+                        [s for s in rotating if s.touching], [s for s in others if s.touching])):
+        if a and b:
+            fa = [s.frequency for s in a]
+            fb = [s.frequency for s in b]
+            ratio, lo, hi = ratio_of_means_interval(fa, fb)
+            lines.append(f"ring frequency, {name}: {np.nanmean(fa):.4f} / {np.nanmean(fb):.4f} = "
+                         f"{ratio:.3f} [{lo:.3f}, {hi:.3f}] (bootstrap 95 %; {len(a)} and {len(b)})")
     return "\n".join(lines)
 
 

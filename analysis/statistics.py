@@ -42,6 +42,24 @@ def wilson_interval(successes: int, trials: int, confidence: float = CONFIDENCE)
     return (float(ci.low), float(ci.high))
 
 
+def ratio_of_means_interval(a, b, confidence: float = CONFIDENCE, n_resamples: int = 9999,
+                            seed: int = 0) -> tuple[float, float, float]:
+    """mean(a) / mean(b) and its bootstrap interval (BCa, ``scipy.stats.bootstrap``, the two
+    samples resampled apart, a fixed ``seed`` so a table rebuilds the same); NaN bounds when
+    a sample has fewer than two values or does not vary."""
+    a = np.asarray([x for x in a if np.isfinite(x)], dtype=float)
+    b = np.asarray([x for x in b if np.isfinite(x)], dtype=float)
+    if a.size == 0 or b.size == 0:
+        return float("nan"), float("nan"), float("nan")
+    ratio = float(a.mean() / b.mean())
+    if a.size < 2 or b.size < 2 or np.ptp(a) == 0.0 or np.ptp(b) == 0.0:
+        return ratio, float("nan"), float("nan")
+    res = stats.bootstrap((a, b), lambda x, y, axis=-1: np.mean(x, axis=axis) / np.mean(y, axis=axis),
+                    confidence_level=confidence, n_resamples=n_resamples, vectorized=True,
+                    paired=False, random_state=np.random.default_rng(seed))
+    return ratio, float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
 def _as_outcome(item) -> ReplicaOutcome:
     if isinstance(item, ReplicaOutcome):
         return item

@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from gel_errors import ParameterError
@@ -62,3 +63,20 @@ def test_format_table_names_every_outcome_and_replica():
 def test_unknown_outcome_is_refused():
     with pytest.raises(ParameterError, match="outcomes"):
         outcome_table(["spiral"])
+
+
+def test_ratio_of_means_interval_holds_the_true_ratio_and_narrows_with_samples():
+    from analysis.statistics import ratio_of_means_interval
+    rng = np.random.default_rng(3)
+    widths = []
+    for n in (8, 128):
+        a = 0.06 + 0.003 * rng.standard_normal(n)
+        b = 0.03 + 0.003 * rng.standard_normal(n)
+        ratio, lo, hi = ratio_of_means_interval(a, b)
+        assert lo < 2.0 < hi and lo < ratio < hi
+        widths.append(hi - lo)
+    assert widths[1] < 0.5 * widths[0]
+    # the same table twice: the resampling is seeded
+    assert ratio_of_means_interval(a, b) == ratio_of_means_interval(a, b)
+    ratio, lo, hi = ratio_of_means_interval([0.05], [0.025, 0.03])
+    assert ratio == pytest.approx(0.05 / 0.0275) and np.isnan(lo) and np.isnan(hi)
