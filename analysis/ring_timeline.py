@@ -14,6 +14,9 @@ every replica is looked at in windows of fixed length (``window``, default 2000 
 
 A replica whose last windows share one state has settled; the table gives, per replica,
 the time since which it has held its final state, and the figure is the same raster.
+:func:`final_statistics` is the outcome table of the last window: each state's count with
+its Wilson interval, the chirality of the pinwheels, how many turn against their wave, and
+the frequency of pinwheels against still assemblies with a bootstrap interval.
 Reads datasets only.
 """
 
@@ -44,6 +47,12 @@ def ring_state(ds) -> str:
     if s.touching:
         return "P" if turning else "S"
     return "r" if turning else "."
+
+
+def last_window(ds, window: float = WINDOW):
+    """The last ``window`` T0 of a replica."""
+    t = times(ds)
+    return ds.sel(time=slice(t[-1] - window, None))
 
 
 def timeline(ds, window: float = WINDOW, step: float = STEP) -> tuple[np.ndarray, list[str]]:
@@ -108,3 +117,31 @@ def plot_timeline(datasets, labels, path, window: float = WINDOW, step: float = 
     path = save_figure(fig, path)
     plt.close(fig)
     return path
+
+
+def final_statistics(datasets, window: float = WINDOW) -> str:
+    """The outcome table of the last window of every replica (module docstring)."""
+    from analysis.statistics import ratio_of_means_interval, wilson_interval
+    summaries = [ring_summary(last_window(ds, window), late_fraction=1.0) for ds in datasets]
+    states = [ring_state(last_window(ds, window)) for ds in datasets]
+    n = len(states)
+    lines = [f"ring last {window:g} T0 of {n} replica(s), Wilson 95 % intervals"]
+    for state in ("P", "S", "r", "."):
+        k = states.count(state)
+        lo, hi = wilson_interval(k, n)
+        lines.append(f"ring {state} {STATE_NAMES[state]:<18} {k:3d}  {k / n:.3f}  [{lo:.3f}, {hi:.3f}]")
+    pinwheels = [s for s, st in zip(summaries, states) if st == "P"]
+    still = [s for s, st in zip(summaries, states) if st == "S"]
+    ccw = sum(s.chirality == "ccw" for s in pinwheels)
+    lines.append(f"ring chirality of the P rings: ccw {ccw}, cw {len(pinwheels) - ccw}")
+    opposite = [s.wave_opposite_rotation for s in pinwheels if s.wave_opposite_rotation is not None]
+    lines.append(f"ring P rings whose wave runs against the rotation: {sum(opposite)} of {len(opposite)}")
+    for name, a, b in (("P / S", pinwheels, still),
+                       ("P / all others", pinwheels, [s for s, st in zip(summaries, states)
+                                                      if st != "P"])):
+        if a and b:
+            fa, fb = [s.frequency for s in a], [s.frequency for s in b]
+            ratio, lo, hi = ratio_of_means_interval(fa, fb)
+            lines.append(f"ring frequency {name}: {np.nanmean(fa):.4f} / {np.nanmean(fb):.4f} = "
+                         f"{ratio:.3f} [{lo:.3f}, {hi:.3f}] (bootstrap 95 %; {len(a)} and {len(b)})")
+    return "\n".join(lines)

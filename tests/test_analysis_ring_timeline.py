@@ -34,3 +34,16 @@ def test_the_table_counts_each_state_per_window():
     assert lines[2].split()[-2:] == ["P", "2000"]
     counts = {line.split()[2]: line.split()[3:] for line in lines[4:]}
     assert counts["P"][2:] == ["1", "1"] and counts["S"] == ["2", "2", "1", "1"]
+
+
+def test_final_statistics_count_the_last_window():
+    from analysis.ring_timeline import final_statistics
+    turning = _with_gaps(_ring(14.0, 12.0, -2e-4, CCW_LAGS, t_end=5000.0), EDGES)
+    still = _with_gaps(_ring(14.0, 12.0, 0.0, CCW_LAGS, t_end=5000.0), EDGES)
+    apart = _with_gaps(_ring(14.0, 12.0, 0.0, CCW_LAGS, t_end=5000.0), [])
+    lines = final_statistics([turning, still, apart]).splitlines()
+    counts = {line.split()[1]: int(line.split()[-4]) for line in lines[1:5]}
+    assert counts == {"P": 1, "S": 1, "r": 0, ".": 1}
+    assert "ccw 0, cw 1" in lines[5]
+    assert "against the rotation: 1 of 1" in lines[6]
+    assert "frequency P / S" in lines[7] and "1 and 1" in lines[7]
