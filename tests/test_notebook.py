@@ -35,6 +35,8 @@ def test_pinwheel_notebook_executes(tmp_path, monkeypatch):
     assert len(namespace["points"]) >= 5
     assert "ring outcomes of 8 replica(s)" in namespace["ring_text"]["four-square-random-phase"]
     assert (tmp_path / "figures" / "regime_map.png").is_file()
+    assert "ring last 2000 T0 of 32 replica(s)" in namespace["timeline_text"]
+    assert (tmp_path / "figures" / "ring_timeline.png").is_file()
 
 
 @pytest.mark.slow
