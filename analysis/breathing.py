@@ -39,7 +39,13 @@ WINDOW = 500.0
 
 
 def _window_index(t: np.ndarray, window: float) -> np.ndarray:
-    return np.floor((t - t[0]) / window + 1e-9).astype(int)
+    """The window of each record; a last window shorter than half a window (the record at
+    t_end of a run whose length is a whole number of windows, say) joins the one before."""
+    index = np.floor((t - t[0]) / window + 1e-9).astype(int)
+    last = index[-1]
+    if last > 0 and t[-1] - (t[0] + last * window) < 0.5 * window:
+        index[index == last] = last - 1
+    return index
 
 
 def bond_labels(ds: xr.Dataset, window: float = WINDOW, touching: float = TOUCHING,

@@ -82,3 +82,17 @@ def test_analyze_adds_the_breathing_clusters_for_runs_of_more_than_four_gels(tmp
     text, _ = analyze(tmp_path, figures=False, echo=False)
     assert "breathing clusters" in text and "pinwheels per run: mean" in text
     assert "ring outcomes" not in text
+
+
+def test_the_record_at_t_end_joins_the_last_whole_window():
+    # records 0..1000 inclusive: the one at t = 1000 (gels apart at that instant) must not
+    # make a window of its own, or the clusters at the end would come from one record
+    t = np.arange(0.0, 1000.5, 1.0)
+    ds = _row([PAIRS, PAIRS], t_end=1000.0)
+    gap = np.concatenate([ds.surface_gap.values, np.full((1, 8, 8), 3.0)])
+    xy = np.concatenate([ds.centroid.values[:, :, :2], ds.centroid.values[-1:, :, :2]])
+    full = run_dataset(t, xy, surface_gap=gap)
+    labels = bond_labels(full)
+    assert labels.values[-1].tolist() == [0, 0, 1, 1, 2, 3, 3, 4]
+    ends, counts, _ = window_clusters(full)
+    assert ends.tolist() == [500.0, 1000.0] and counts.tolist() == [3, 3]
