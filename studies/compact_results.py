@@ -10,11 +10,13 @@ near 40 T0).  ``--keep NAME ...`` keeps only those data variables (for long repl
 where the whole set would outgrow a results folder).  ``--digits NAME=N`` stores that
 variable rounded to N decimal digits (netCDF's ``least_significant_digit``, which lets
 zlib pack it several times tighter): for the surface gaps of many gels, which the
-analysis compares with a 1 L0 contact gap, two digits are plenty.  Each file records
+analysis compares with a 1 L0 contact gap, two digits are plenty.  ``--clip NAME=MAX``
+stores values above MAX as MAX: in a colony most pairs of gels are far apart, their gaps
+say only "not in contact", and clipped they cost almost nothing.  Each file records
 ``compacted_every`` and ``compacted_from`` in its attributes.
 
     python -m studies.compact_results SRC_DIR DST_DIR [--every 2] [--keep centroid ...]
-        [--digits surface_gap=2]
+        [--digits surface_gap=2] [--clip surface_gap=4]
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ import xarray as xr
 from chemotaxis.output import write_dataset
 
 
-def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None) -> Path:
+def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None,
+                    clip=None) -> Path:
     with xr.open_dataset(src) as ds:
         if keep:
             missing = sorted(set(keep) - set(ds.data_vars))
@@ -44,10 +47,15 @@ def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None) ->
             small[name] = var.astype(np.float32)
             small[name].attrs.update(var.attrs)
     small.attrs.update({"compacted_every": int(every), "compacted_from": str(src.name)})
-    digits = dict(digits or {})
-    missing = sorted(set(digits) - set(small.data_vars))
-    if missing:
-        raise SystemExit(f"--digits: {src.name} keeps no variable(s) {missing}")
+    digits, clip = dict(digits or {}), dict(clip or {})
+    for option, names in (("--digits", digits), ("--clip", clip)):
+        missing = sorted(set(names) - set(small.data_vars))
+        if missing:
+            raise SystemExit(f"{option}: {src.name} keeps no variable(s) {missing}")
+    for name, top in clip.items():
+        attrs = small[name].attrs
+        small[name] = small[name].clip(max=np.float32(top))
+        small[name].attrs.update(attrs, clipped_at=float(top))
     for name in list(small.data_vars):
         small[name].encoding = {"zlib": True, "complevel": 4}
         if name in digits:
@@ -55,7 +63,8 @@ def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None) ->
     return write_dataset(small, dst)
 
 
-def compact_folder(src_dir, dst_dir, every: int = 2, keep=None, digits=None) -> list[Path]:
+def compact_folder(src_dir, dst_dir, every: int = 2, keep=None, digits=None,
+                   clip=None) -> list[Path]:
     src_dir, dst_dir = Path(src_dir), Path(dst_dir)
     manifest = json.loads((src_dir / "manifest.json").read_text())
     dst_dir.mkdir(parents=True, exist_ok=True)
@@ -64,7 +73,7 @@ def compact_folder(src_dir, dst_dir, every: int = 2, keep=None, digits=None) -> 
         if entry.get("state") != "done":
             continue
         written.append(compact_replica(src_dir / entry["file"], dst_dir / entry["file"], every,
-                                       keep, digits))
+                                       keep, digits, clip))
     shutil.copyfile(src_dir / "manifest.json", dst_dir / "manifest.json")
     return written
 
@@ -78,16 +87,26 @@ def main(argv=None):
                     help="keep only these data variables (default: all)")
     ap.add_argument("--digits", nargs="+", default=[], metavar="NAME=N",
                     help="store NAME rounded to N decimal digits (N from 0 to 7)")
+    ap.add_argument("--clip", nargs="+", default=[], metavar="NAME=MAX",
+                    help="store values of NAME above MAX as MAX")
     args = ap.parse_args(argv)
     if args.every < 1:
         ap.error(f"--every: got {args.every}, allowed an integer >= 1")
-    digits = {}
+    digits, clip = {}, {}
     for item in args.digits:
         name, _, n = item.partition("=")
         if not name or not n.isdigit() or not 0 <= int(n) <= 7:
             ap.error(f"--digits: got {item!r}, allowed NAME=N with N an integer from 0 to 7")
         digits[name] = int(n)
-    files = compact_folder(args.src, args.dst, args.every, args.keep, digits)
+    for item in args.clip:
+        name, _, top = item.partition("=")
+        try:
+            clip[name] = float(top)
+        except ValueError:
+            ap.error(f"--clip: got {item!r}, allowed NAME=MAX with MAX a number")
+        if not name or not np.isfinite(clip[name]):
+            ap.error(f"--clip: got {item!r}, allowed NAME=MAX with MAX a finite number")
+    files = compact_folder(args.src, args.dst, args.every, args.keep, digits, clip)
     size = sum(f.stat().st_size for f in files)
     print(f"{len(files)} replicas -> {args.dst} ({size / 1e6:.1f} MB)")
 

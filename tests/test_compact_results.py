@@ -55,3 +55,15 @@ def test_digits_round_a_variable_and_a_bad_one_is_named(ensemble, tmp_path):
         compact_folder(src, tmp_path / "other", every=1, digits={"centroid": 2})
     with pytest.raises(SystemExit):
         main([str(src), str(tmp_path / "third"), "--digits", "mean_v=x"])
+
+
+def test_clip_stores_large_values_as_the_bound(ensemble, tmp_path):
+    from studies.compact_results import main
+    src, ds = ensemble
+    [out] = compact_folder(src, tmp_path / "small", every=1, clip={"mean_v": 0.5})
+    small = xr.open_dataset(out)
+    expected = np.minimum(ds.mean_v.values, 0.5).astype(np.float32)
+    np.testing.assert_array_equal(small.mean_v.values, expected)
+    assert small.mean_v.attrs["clipped_at"] == 0.5
+    with pytest.raises(SystemExit):
+        main([str(src), str(tmp_path / "other"), "--clip", "mean_v=big"])
