@@ -101,12 +101,16 @@ def _ring_text(runs, figure_paths=None, out_dir=None) -> str:
     text = ring_table(summaries, labels) + "\n" + ring_statistics(summaries)
     t_end = min(float(ds.time.values[-1]) for ds in datasets)
     if t_end >= 4000.0:   # long runs: the counts against time, every 2000 T0
-        from analysis.ring_timeline import final_statistics, plot_timeline, timeline_table
+        from analysis.ring_timeline import (final_statistics, plot_timeline, timeline_table,
+                                            timelines)
         text += "\nring outcomes of the runs cut at t_end\n" + outcomes_over_time(
             datasets, np.arange(2000.0, t_end + 1.0, 2000.0))
-        text += "\n" + timeline_table(datasets, labels) + "\n" + final_statistics(datasets)
+        states = timelines(datasets)   # every window's ring summary, once
+        text += ("\n" + timeline_table(datasets, labels, computed=states) + "\n"
+                 + final_statistics(datasets))
         if figure_paths is not None:
-            figure_paths.append(plot_timeline(datasets, labels, folder / "ring_timeline.png"))
+            figure_paths.append(plot_timeline(datasets, labels, folder / "ring_timeline.png",
+                                              computed=states))
     return text
 
 

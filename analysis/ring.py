@@ -160,17 +160,23 @@ def ring_statistics(summaries) -> str:
     lines.append(f"ring chirality of rotating rings: ccw {ccw}, cw {len(rotating) - ccw}")
     opposite = [s.wave_opposite_rotation for s in rotating if s.wave_opposite_rotation is not None]
     lines.append(f"ring wave against the rotation: {sum(opposite)} of {len(opposite)}")
-    from analysis.statistics import ratio_of_means_interval
     for name, a, b in (("rotating / others", rotating, others),
                        ("touching rotating / touching still",
                         [s for s in rotating if s.touching], [s for s in others if s.touching])):
         if a and b:
-            fa = [s.frequency for s in a]
-            fb = [s.frequency for s in b]
-            ratio, lo, hi = ratio_of_means_interval(fa, fb)
-            lines.append(f"ring frequency, {name}: {np.nanmean(fa):.4f} / {np.nanmean(fb):.4f} = "
-                         f"{ratio:.3f} [{lo:.3f}, {hi:.3f}] (bootstrap 95 %; {len(a)} and {len(b)})")
+            lines.append(frequency_ratio_text(f"ring frequency, {name}", a, b))
     return "\n".join(lines)
+
+
+def frequency_ratio_text(label, a, b) -> str:
+    """``label: f_a / f_b = ratio [lo, hi]`` for two groups of ring summaries, the interval
+    from :func:`analysis.statistics.ratio_of_means_interval`."""
+    from analysis.statistics import ratio_of_means_interval
+    fa = [s.frequency for s in a]
+    fb = [s.frequency for s in b]
+    ratio, lo, hi = ratio_of_means_interval(fa, fb)
+    return (f"{label}: {np.nanmean(fa):.4f} / {np.nanmean(fb):.4f} = {ratio:.3f} "
+            f"[{lo:.3f}, {hi:.3f}] (bootstrap 95 %; {len(a)} and {len(b)})")
 
 
 def outcomes_over_time(datasets, ends) -> str:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from analysis.dataset import times
-from analysis.ring import ring_summary
+from analysis.ring import frequency_ratio_text, ring_summary
 
 #: window length and step of the timeline (T0)
 WINDOW = 2000.0
@@ -41,12 +41,17 @@ def window_ends(t_end: float, window: float = WINDOW, step: float = STEP) -> np.
     return np.arange(window, t_end + 1e-9, step)
 
 
-def ring_state(ds) -> str:
-    s = ring_summary(ds, late_fraction=1.0)
-    turning = s.chirality != "none"
-    if s.touching:
+def state_of(summary) -> str:
+    """The state symbol of a :class:`analysis.ring.RingSummary`."""
+    turning = summary.chirality != "none"
+    if summary.touching:
         return "P" if turning else "S"
     return "r" if turning else "."
+
+
+def ring_state(ds) -> str:
+    """The state of a ring over the whole of ``ds`` (one window)."""
+    return state_of(ring_summary(ds, late_fraction=1.0))
 
 
 def last_window(ds, window: float = WINDOW):
@@ -70,10 +75,18 @@ def settled_since(ends: np.ndarray, states: list[str], window: float = WINDOW) -
     return float(ends[k] - window)
 
 
-def timeline_table(datasets, labels, window: float = WINDOW, step: float = STEP) -> str:
+def timelines(datasets, window: float = WINDOW, step: float = STEP) -> list:
+    """:func:`timeline` of every replica, to hand to the table and the figure alike."""
+    return [timeline(ds, window, step) for ds in datasets]
+
+
+def timeline_table(datasets, labels, window: float = WINDOW, step: float = STEP,
+                   computed=None) -> str:
     """Text: one row of states per replica, its final state and since when it has held it,
-    then the count of each state per window."""
-    rows = [(label, *timeline(ds, window, step)) for ds, label in zip(datasets, labels)]
+    then the count of each state per window.  ``computed``: :func:`timelines` of the
+    datasets, if already at hand."""
+    computed = computed if computed is not None else timelines(datasets, window, step)
+    rows = [(label, *line) for line, label in zip(computed, labels)]
     ends = max((r[1] for r in rows), key=len)
     lines = [f"ring timeline (windows of {window:g} T0 every {step:g} T0; P touching and "
              f"turning, S touching and still, r turning apart, . neither)",
@@ -88,15 +101,17 @@ def timeline_table(datasets, labels, window: float = WINDOW, step: float = STEP)
     return "\n".join(lines)
 
 
-def plot_timeline(datasets, labels, path, window: float = WINDOW, step: float = STEP):
-    """Raster of the states: replicas down, window ends across."""
+def plot_timeline(datasets, labels, path, window: float = WINDOW, step: float = STEP,
+                  computed=None):
+    """Raster of the states: replicas down, window ends across (``computed`` as for
+    :func:`timeline_table`)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    rows = [timeline(ds, window, step) for ds in datasets]
+    rows = computed if computed is not None else timelines(datasets, window, step)
     ends = max((r[0] for r in rows), key=len)
     grid = np.full((len(rows), len(ends)), np.nan)
     for i, (_, states) in enumerate(rows):
@@ -121,9 +136,9 @@ def plot_timeline(datasets, labels, path, window: float = WINDOW, step: float = 
 
 def final_statistics(datasets, window: float = WINDOW) -> str:
     """The outcome table of the last window of every replica (module docstring)."""
-    from analysis.statistics import ratio_of_means_interval, wilson_interval
+    from analysis.statistics import wilson_interval
     summaries = [ring_summary(last_window(ds, window), late_fraction=1.0) for ds in datasets]
-    states = [ring_state(last_window(ds, window)) for ds in datasets]
+    states = [state_of(s) for s in summaries]
     n = len(states)
     lines = [f"ring last {window:g} T0 of {n} replica(s), Wilson 95 % intervals"]
     for state in ("P", "S", "r", "."):
@@ -140,8 +155,5 @@ def final_statistics(datasets, window: float = WINDOW) -> str:
                        ("P / all others", pinwheels, [s for s, st in zip(summaries, states)
                                                       if st != "P"])):
         if a and b:
-            fa, fb = [s.frequency for s in a], [s.frequency for s in b]
-            ratio, lo, hi = ratio_of_means_interval(fa, fb)
-            lines.append(f"ring frequency {name}: {np.nanmean(fa):.4f} / {np.nanmean(fb):.4f} = "
-                         f"{ratio:.3f} [{lo:.3f}, {hi:.3f}] (bootstrap 95 %; {len(a)} and {len(b)})")
+            lines.append(frequency_ratio_text(f"ring frequency {name}", a, b))
     return "\n".join(lines)
