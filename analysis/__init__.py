@@ -8,7 +8,7 @@ Modules (each docstring states what it measures and the thresholds it uses):
   phase differences, direction of a wave around an assembly.
 * :mod:`analysis.clusters`: clusters by contact: recorded surface gap below
   ``CONTACT_GAP`` = 1 L0 (centroids and gel sizes only for datasets without gaps).
-* :mod:`analysis.classify`: pinwheel / non-rotating assembly / clusters / not assembled;
+* :mod:`analysis.outcomes`: pinwheel / non-rotating assembly / clusters / not assembled;
   pinwheels in a colony; :func:`ensemble_outcomes` over a ``seed`` dimension.
 * :mod:`analysis.statistics`: outcome fractions with Wilson intervals, chirality split,
   frequencies per outcome, :func:`format_table`.
@@ -24,7 +24,7 @@ The datasets read are one netCDF file per run (``time``, ``gel``, ``axis``;
 """
 
 from analysis.dataset import LATE_FRACTION
-from analysis.classify import (OUTCOMES, PINWHEEL_MIN_SIZE, ReplicaOutcome, classify,
+from analysis.outcomes import (OUTCOMES, PINWHEEL_MIN_SIZE, ReplicaOutcome, classify,
                                cluster_rotations, count_pinwheels, ensemble_outcomes)
 from analysis.clusters import (CONTACT_FACTOR, CONTACT_GAP, cluster_labels, cluster_sizes,
                                clusters_at, contact_matrix, contact_rule, gel_half_widths,

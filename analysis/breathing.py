@@ -9,7 +9,7 @@ gels); within a window two gels are *bonded* when their recorded surface gap is 
 window's records, the same rule that calls a ring of four gels touching
 (:mod:`analysis.ring`).  The clusters of a window are the connected components of its
 bond graph; every record of the window carries them, so the labels plug into
-:func:`analysis.classify.count_pinwheels` (a cluster's rotation is fitted since it last
+:func:`analysis.outcomes.count_pinwheels` (a cluster's rotation is fitted since it last
 came together, to the resolution of a window).
 
 * :func:`bond_labels`: the labels, (time, gel), like :func:`analysis.clusters.cluster_labels`;
@@ -116,9 +116,9 @@ def clusters_over_time(datasets, labels, window: float = WINDOW) -> str:
 
 def pinwheels_per_run(datasets, labels, window: float = WINDOW, **rotation_options) -> str:
     """Text: the rotating clusters of >= 3 gels at the end of each replica, their count
-    and the runs with each count (the rotation fit of :func:`analysis.classify.cluster_rotations`
+    and the runs with each count (the rotation fit of :func:`analysis.outcomes.cluster_rotations`
     on the breathing bonds)."""
-    from analysis.classify import cluster_rotations
+    from analysis.outcomes import cluster_rotations
     lines = ["breathing pinwheels (bonded clusters of >= 3 gels turning at the end)"]
     counts = []
     for ds, label in zip(datasets, labels):

@@ -17,7 +17,7 @@ face are 1.0 apart in these units, cubes turned 45 degrees corner-to-face about 
 next-but-one gels in a row 2.  This rule only approximates the gels' extent (it calls
 swollen cubes up to 0.25 widths, about 2 L0, apart "touching"), so the rule used is
 recorded: the ``contact_rule`` attribute of the labels and
-:attr:`analysis.classify.ReplicaOutcome.contact_rule`.
+:attr:`analysis.outcomes.ReplicaOutcome.contact_rule`.
 
 Clusters are the connected components of the contact graph
 (``scipy.sparse.csgraph.connected_components``), labelled at each time so that the

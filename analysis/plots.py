@@ -34,7 +34,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from analysis.dataset import require_replica, times, xy_positions
-from analysis.classify import OUTCOMES
+from analysis.outcomes import OUTCOMES
 from analysis.rotation import rotation_angle
 from analysis.sliding import LAST_PERIODS, last_periods, sliding_oscillation
 

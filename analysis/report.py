@@ -34,7 +34,7 @@ import numpy as np
 import xarray as xr
 
 from gel_errors import ParameterError
-from analysis.classify import ReplicaOutcome, classify, ensemble_outcomes
+from analysis.outcomes import ReplicaOutcome, classify, ensemble_outcomes
 from analysis.plots import (plot_floor_snapshot, plot_frequency_histogram, plot_frequency_time,
                             plot_outcomes, plot_phase_time, plot_rotation_angle,
                             plot_trajectories, plot_v)
@@ -147,7 +147,7 @@ def analyze(paths, *, out_dir=None, figures: bool = True, echo: bool = True,
             **classify_options) -> tuple[str, list[Path]]:
     """Classify every replica in ``paths``; return (table text, figure paths).
 
-    ``classify_options`` go to :func:`analysis.classify.classify` (``gel_size``,
+    ``classify_options`` go to :func:`analysis.outcomes.classify` (``gel_size``,
     ``contact_factor``, ``omega_threshold``, ``late_fraction``, ...).  With ``echo``
     the table is also printed.
     """

@@ -1,13 +1,13 @@
 """The ring of gels whether or not they touch: gathering, rotation and wave, per replica.
 
-The classifier (:mod:`analysis.classify`) calls an assembly only what is in contact.  In
+The classifier (:mod:`analysis.outcomes`) calls an assembly only what is in contact.  In
 the four-gel square we also see four gels that stop a few L0 apart and turn together as a
 ring without touching.  This module measures, for every gel of a replica together:
 
 * ``R``: the mean distance of the centroids from their common centre, at the start, its
   minimum, and averaged over the late window; ``dR/dt`` over the late window;
 * the ring's angular velocity over the late window (:func:`analysis.rotation.rotation_summary`
-  on all gels), ``rotating`` when |omega| exceeds its threshold;
+  on all gels), ``rotating`` when ``|omega|`` exceeds its threshold;
 * the wave around the ring (:func:`analysis.oscillation.wave_direction`) and whether it runs
   against the rotation (the review's pinwheel);
 * the smallest surface gap over the late window when the run recorded ``surface_gap``;
@@ -19,7 +19,7 @@ ring without touching.  This module measures, for every gel of a replica togethe
   every neighbour pair touches for part of each cycle: ``touching`` when ``touch`` is at
   least :data:`TOUCHING`.  NaN without recorded surface gaps.
 
-Outcome: ``rotating ring`` when the gels turn together (|omega| above the rotation threshold),
+Outcome: ``rotating ring`` when the gels turn together (``|omega|`` above the rotation threshold),
 whether or not they came closer; otherwise ``still ring`` when they gathered (the late R more
 than ``GATHERED`` = 1 L0 below the start and not rising faster than ``STALL_RATE``), else
 ``not gathered``.  ``gathered`` is reported apart, for the rotating rings too.

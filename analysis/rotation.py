@@ -33,7 +33,7 @@ from gel_errors import ParameterError
 from analysis.dataset import (LATE_FRACTION, check_positive, gel_indices, late_window,
                               require_replica, times, xy_positions)
 
-#: |omega| (rad/T0) below which an assembly (or a gel's spin) counts as not rotating
+#: ``|omega|`` (rad/T0) below which an assembly (or a gel's spin) counts as not rotating
 OMEGA_THRESHOLD = 1e-4
 #: gels closer to the centre than this fraction of the mean radius are left out of Theta
 CENTRE_EXCLUSION = 0.25

@@ -21,7 +21,7 @@ import xarray as xr
 from scipy import stats
 
 from gel_errors import ParameterError
-from analysis.classify import OUTCOMES, ReplicaOutcome
+from analysis.outcomes import OUTCOMES, ReplicaOutcome
 
 #: confidence level of the Wilson intervals
 CONFIDENCE = 0.95

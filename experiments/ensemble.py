@@ -290,9 +290,9 @@ def _partial_stop_reason(out: Path, err: StabilityError) -> str:
 
 
 def _classify(ds) -> str | None:
-    """The outcome of a finished replica by :func:`analysis.classify.classify`, or None."""
+    """The outcome of a finished replica by :func:`analysis.outcomes.classify`, or None."""
     try:
-        from analysis.classify import classify
+        from analysis.outcomes import classify
         return str(classify(ds).outcome)
     except Exception:  # noqa: BLE001 - optional: the tally is informative only
         return None

@@ -6,7 +6,7 @@ datasets without gaps; :attr:`ReplicaOutcome.contact_rule` says which was used):
 
 * one cluster holding every gel (the 4-gel square of the review) is an *assembly*.
   Its rotation is fitted over the last ``late_fraction`` (``LATE_FRACTION`` = 0.5) of
-  the stretch since it last came together.  ``"pinwheel"`` if |omega| >
+  the stretch since it last came together.  ``"pinwheel"`` if ``|omega|`` >
   ``omega_threshold`` (``OMEGA_THRESHOLD`` = 1e-4 rad/T0, see
   :mod:`analysis.rotation`), otherwise ``"non_rotating_assembly"``.  Whether the wave
   travels opposite to the rotation (the review's pinwheel) is reported, not required.
