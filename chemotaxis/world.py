@@ -15,15 +15,15 @@ together.  One step of length dt (README, "Design"; the equations in docs/model.
    method (``coupling="heun"``, :meth:`World._explicit_heun`) or one forward-Euler stage
    (``"euler"``); then the BZ reaction in each gel over dt (docs/model.md, "Coupled
    step");
-5. node move, in sub-steps when the mechanical or contact limit is below dt,
+4. node move, in sub-steps when the mechanical or contact limit is below dt,
    contact forces refreshed at each sub-step;
-6. occupancy of the grid from the new surfaces, with the hand-over of u from
+5. occupancy of the grid from the new surfaces, with the hand-over of u from
    covered cells to gels and from gels to uncovered cells;
-7. the activator budget of the step.
+6. the activator budget of the step.
 
 Step 1 of the next step is computed at the end of this one, right after the move
 (positions and the catalyst are final then, so it is the same state), and serves the
-hand-over of step 6 too: the gels are measured once per step.  Code that changes
+hand-over of step 5 too: the gels are measured once per step.  Code that changes
 what the mechanics reads between steps (node positions, W, gel parameters such as a
 temperature) must call :meth:`World.invalidate_state` before the next step; so must code
 that writes into the grid's u in place (the budget's pass over u at the end of a step

@@ -102,14 +102,14 @@ def bz_jacobian(u, v, phi, light, eps, q, f):
 
 
 def reaction_dt_limit(u, v, phi, light, params: BZParams) -> float:
-    """Explicit Euler's stability limit of the reaction, 2 / max over elements of |lambda(J)|.
+    """Explicit Euler's stability limit of the reaction, 2 / max over elements of ``|lambda(J)|``.
 
     ``J`` is the 2x2 Jacobian of (F, eps G) in each element.  For a real
-    negative eigenvalue, 2/|lambda| is exactly Euler's limit; for a complex pair
-    the exact limit 2|Re lambda|/|lambda|^2 is smaller, but on the BZ limit
+    negative eigenvalue, ``2/|lambda|`` is exactly Euler's limit; for a complex pair
+    the exact limit ``2|Re lambda|/|lambda|^2`` is smaller, but on the BZ limit
     cycle the binding eigenvalue is the real, stiff one of the reduced phase
-    (u ~ q a^2), so 2/max|lambda| is the figure that matters.  Along the limit
-    cycle of the default gel (f = 0.7) max|lambda| is about 443 at phi = 0.139
+    (u ~ q a^2), so ``2/max|lambda|`` is the figure that matters.  Along the limit
+    cycle of the default gel (f = 0.7) ``max|lambda|`` is about 443 at phi = 0.139
     (limit 4.5e-3), 617 at phi = 0.0685 (3.2e-3) and 798 at phi = 0 (2.5e-3);
     so 450 to 800.  Returns ``inf`` when every
     eigenvalue is zero.

@@ -121,14 +121,22 @@ def tip_positions(positions, chains, tip_length) -> np.ndarray:
 class Filaments:
     """A set of equal filaments, each a chain of gel nodes from bottom to top.
 
-    chains : int array (n_filaments, n_per) of gel node indices, ordered upwards;
-        the last node of each chain is on the gel's top surface.
-    kb : bond stiffness, >= 0 (force per length in the gel's units kT/v0 L0)
-    ka : angle stiffness, >= 0 (energy, kT/v0 L0^3)
-    delta : rest bond length, > 0 (the gel's equilibrium lattice spacing at the
-        start temperature, so that the start state is at rest)
-    tip_length : length of the part above the gel, > 0
-    theta0 : rest angle, pi (the review's choice; other values are allowed)
+    Parameters
+    ----------
+    chains : int array (n_filaments, n_per)
+        gel node indices, ordered upwards; the last node of each chain is on the gel's
+        top surface.
+    kb : float
+        bond stiffness, >= 0 (force per length in the gel's units kT/v0 L0)
+    ka : float
+        angle stiffness, >= 0 (energy, kT/v0 L0^3)
+    delta : float
+        rest bond length, > 0 (the gel's equilibrium lattice spacing at the start
+        temperature, so that the start state is at rest)
+    tip_length : float
+        length of the part above the gel, > 0
+    theta0 : float
+        rest angle, pi (the review's choice; other values are allowed)
     """
 
     def __init__(self, chains, *, kb, ka, delta, tip_length, theta0=np.pi):

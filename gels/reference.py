@@ -88,7 +88,7 @@ def node_mobility(element_phi, element_nodes, n_nodes, lambda0, phi0):
 
 
 def elastic_energy(node_positions, element_nodes, c0v0):
-    """Sum over elements of (c0v0/24) sum over the 16 partner pairs |r_p - r_q|^2."""
+    """Sum over elements of (c0v0/24) sum over the 16 partner pairs ``|r_p - r_q|^2``."""
     corners = node_positions[element_nodes]
     pairs = [(l, p) for l in range(8) for p in PARTNERS[l] if p > l]
     a = np.array([i for i, _ in pairs])

@@ -16,9 +16,10 @@ stiffens within a few steps; the check costs one pass over the elements, each
 estimate about 120 force evaluations).  In a scene's ``[run]`` table
 ``limit_phi_change = false`` (the default) leaves it off.  The chemistry's own
 limits (``dt_limits``: transport, and the reaction for explicit Euler) are checked
-at the same times; :attr:`limits` holds them all and :attr:`binding_limit` names
+at the same times; :attr:`SingleGelStepper.limits` holds them all and
+:attr:`SingleGelStepper.binding_limit` names
 the smallest.  When the chemistry carries u (BZ), each step also closes the u budget
-(:attr:`budget`, the world's keys: what the reaction made, what the bath took, the
+(:attr:`SingleGelStepper.budget`, the world's keys: what the reaction made, what the bath took, the
 residual).  The loop around the steps, with its stop time and callbacks, is
 :class:`gels.simulation.Simulation`, the same for a lone gel and a world.
 """

@@ -67,14 +67,22 @@ _GATES = ("fraction", "any")
 class ThermalChemistry(PassiveChemistry):  # pi_int = 0: the gel is purely thermal
     """Scene-wide temperature driven by the tips of the gel's filaments.
 
-    interface_height : z of the plane above which the tips heat (L0)
-    heating_rate : temperature rise per T0 with every tip above the plane, >= 0 (K/T0)
-    cooling_time : relaxation time towards ``ambient``, > 0 (T0)
-    ambient : ambient temperature (K); default the gel's temperature
-    gate : "fraction" or "any" (see the module text)
-    start_temperature : T at t = 0 (K); default the gel's temperature (the one its
-        parameters and start state were built at); another value starts the same
-        system from another point (T, z_tip)
+    Parameters
+    ----------
+    interface_height : float
+        z of the plane above which the tips heat (L0)
+    heating_rate : float
+        temperature rise per T0 with every tip above the plane, >= 0 (K/T0)
+    cooling_time : float
+        relaxation time towards ``ambient``, > 0 (T0)
+    ambient : float, optional
+        ambient temperature (K); default the gel's temperature
+    gate : str
+        "fraction" or "any" (see the module text)
+    start_temperature : float, optional
+        T at t = 0 (K); default the gel's temperature (the one its parameters and start
+        state were built at); another value starts the same system from another point
+        (T, z_tip)
     """
 
     name = "thermal"

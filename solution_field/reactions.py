@@ -4,13 +4,13 @@ Holds the names, their kernel codes, the validation of the rate, and the lineari
 stiffness each reaction adds to the explicit time-step limit.  Knows nothing about gels or
 about the grid's arrays.
 
-=====================  ===========  ==================================================
-name                   R(u)         stiffness |dR/du| used in the explicit limit
-=====================  ===========  ==================================================
+======================  ===========  ==================================================
+name                    R(u)         stiffness ``|dR/du|`` used in the explicit limit
+======================  ===========  ==================================================
 ``disproportionation``  ``-u^2``     ``2 max|u|`` (the default)
-``none``               ``0``        ``0``
-``linear_decay``       ``-k u``     ``k`` (``rate = k >= 0``, required)
-=====================  ===========  ==================================================
+``none``                ``0``        ``0``
+``linear_decay``        ``-k u``     ``k`` (``rate = k >= 0``, required)
+======================  ===========  ==================================================
 """
 
 from __future__ import annotations

@@ -93,7 +93,7 @@ def wall_time_per_period(scheme, phi, params, dt, period, n_elements=1, periods=
 
 
 def dt_at_target(scan, order):
-    """dt at which |period error| = TARGET, interpolated on log-log between the last
+    """dt at which ``|period error| = TARGET``, interpolated on log-log between the last
     stable scan point below TARGET and the first above it; None if no point exceeds
     TARGET before instability (then the cost is set by stability)."""
     below = None

@@ -2,7 +2,7 @@
 reaction and the occupancy mask (the sums over cells are in :mod:`solution_field.reductions`).
 
 Equation (docs/model.md, "Solution"): ``du_s/dt = lap(u_s) + R(u_s)`` with ``D = 1`` on a
-cell-centred grid of spacing ``h``.  The discrete Laplacian of an active cell ``c`` is
+cell-centred grid of spacing ``h``.  The discrete Laplacian of an active cell ``c`` is::
 
     lap_c = (1/h^2) sum_{n in 6 neighbours} d_n,
     d_n = u_n - u_c              if n is an active cell,
