@@ -20,6 +20,8 @@ import xarray as xr
 
 
 def package_version() -> str:
+    """The installed package's version: the ``version`` of pyproject.toml, its one place
+    (``chemotaxis --version`` reads the same)."""
     try:
         return metadata.version("chemotaxis-gels")
     except metadata.PackageNotFoundError:  # running from a source tree
@@ -33,6 +35,7 @@ def standard_attributes(title: str, **extra) -> dict:
         "Conventions": "CF-1.10",
         "title": title,
         "source": f"chemotaxis-gels {package_version()}",
+        "chemotaxis_gels_version": package_version(),
         "history": f"{now} created by chemotaxis-gels on {platform.node() or 'unknown host'}",
         "numba_version": numba.__version__,
         "time_scale_s": 1.0,
