@@ -11,6 +11,8 @@ packages know nothing of scene tables; this module is their reader.
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 
 from experiments.scenes import require_keys
@@ -31,41 +33,52 @@ def _arguments(table: dict, allowed: set) -> dict:
     return {key: value for key, value in table.items() if key != "kind"}
 
 
-def light_from_table(table):
+def argument_names(function) -> set:
+    """The keyword arguments ``function`` (a class: its constructor) accepts."""
+    return {name for name in inspect.signature(function).parameters if name != "self"}
+
+
+def light_from_table(table, where="light"):
     """A light pattern of :mod:`gels.light` from ``{kind = "uniform" | "mask" | "stripe",
     ...}`` (None: dark).  A mask is an array, a ``.npy`` or text file, or shapes
-    (:meth:`gels.light.MaskLight.from_shapes`)."""
+    (:meth:`gels.light.MaskLight.from_shapes`).  ``where`` is the table's dotted name in
+    the scene (``light`` in a world, ``chemistry.light`` in a lone gel)."""
     from gels.light import MaskLight, MovingStripe, UniformLight
 
     if table is None:
         return None
+    if not isinstance(table, dict):
+        raise ParameterError(where, table, "a table {kind = 'uniform' | 'mask' | 'stripe', ...}")
     table = dict(table)
     kind = table.pop("kind", "uniform")
     builders = {"uniform": UniformLight, "mask": MaskLight, "stripe": MovingStripe}
     if kind not in builders:
-        raise ParameterError("light.kind", kind, f"one of {sorted(builders)}")
-    if kind == "mask" and "mask" not in table:
+        raise ParameterError(f"{where}.kind", kind, f"one of {sorted(builders)}")
+    shapes = kind == "mask" and "mask" not in table
+    require_keys(table, argument_names(MaskLight.from_shapes if shapes else builders[kind]),
+                 where)
+    if shapes:
         try:
             return MaskLight.from_shapes(**table)
         except TypeError as err:
-            raise ParameterError("light", table,
+            raise ParameterError(where, table,
                                  f"the arguments of MaskLight.from_shapes: {err}") from None
     if kind == "mask" and isinstance(table["mask"], str):
         path = table.pop("mask")
         try:
             arr = np.load(path) if path.endswith(".npy") else np.loadtxt(path)
         except OSError:
-            raise ParameterError("light.mask", path,
+            raise ParameterError(f"{where}.mask", path,
                                  "an existing .npy or text file of a 2-D array") from None
         return MaskLight(arr, **table)
     try:
         return builders[kind](**table)
     except TypeError as err:
-        raise ParameterError("light", table,
+        raise ParameterError(where, table,
                              f"the arguments of {builders[kind].__name__}: {err}") from None
 
 
-def surface_from_table(value):
+def surface_from_table(value, where="chemistry.surface"):
     """A lone BZ gel's surface condition (:mod:`gels.surface`): ``"no_flux"`` (also the
     default, None), ``"bath"``, or ``{kind = "bath", u_bath = ...}``."""
     from gels.surface import BathSurface, NoFluxSurface
@@ -80,23 +93,35 @@ def surface_from_table(value):
         if kind == "no_flux" and not table:
             return NoFluxSurface()
         if kind == "bath":
-            unknown = sorted(set(table) - {"u_bath"})
-            if unknown:
-                raise ParameterError(f"surface.{unknown[0]}", table[unknown[0]],
-                                     "only u_bath for a bath surface")
+            require_keys(table, {"u_bath"}, where)
             return BathSurface(**table)
-    raise ParameterError("surface", value, "'no_flux', 'bath' or {kind = 'bath', u_bath = ...}")
+    raise ParameterError(where, value, "'no_flux', 'bath' or {kind = 'bath', u_bath = ...}")
+
+
+def bz_params(table, where: str):
+    """:class:`gels.bz_params.BZParams` from a scene's ``params`` table at ``where``."""
+    from gels.bz_params import BZParams
+
+    require_keys(table, set(BZParams.allowed_keys()), where)
+    return BZParams.from_mapping(table)
+
+
+def gel_params(table, where: str):
+    """:class:`gels.GelParams` from a scene's ``params`` table at ``where``."""
+    from gels.params import PER_MONOMER_IN_JOULES, GelParams
+
+    require_keys(table, set(argument_names(GelParams)) | set(PER_MONOMER_IN_JOULES), where)
+    return GelParams.from_mapping(table)
 
 
 def bz_chemistry(table: dict, seed=None):
     """:class:`gels.bz.BZChemistry` from a ``kind = "bz"`` table."""
     from gels.bz import BZChemistry  # noqa: PLC0415 - only BZ scenes pay for it
-    from gels.bz_params import BZParams
 
     args = _arguments(table, BZ_KEYS)
-    params = BZParams.from_mapping(args.pop("params", {}))
+    params = bz_params(args.pop("params", {}), "chemistry.params")
     surface = surface_from_table(args.pop("surface", None))
-    light = light_from_table(args.pop("light", None))
+    light = light_from_table(args.pop("light", None), "chemistry.light")
     return BZChemistry(params, surface=surface, light=light, seed=seed, **args)
 
 
@@ -106,7 +131,7 @@ def sp_chemistry(table: dict, seed=None):
     from gels.sp import SPChemistry  # noqa: PLC0415
 
     args = _arguments(table, SP_KEYS)
-    light = light_from_table(args.pop("light", None))
+    light = light_from_table(args.pop("light", None), "chemistry.light")
     return SPChemistry(light=light, **args)
 
 

@@ -95,6 +95,10 @@ def load_scene(name_or_path: str | None = None, overrides=()) -> tuple[str, dict
 
 
 def require_keys(table: dict, allowed, where: str) -> None:
+    """Refuse a ``table`` that is not a table or has a key outside ``allowed``; the error
+    names the key by its dotted path (``where.key``), the same for every scene."""
+    if not isinstance(table, dict):
+        raise ParameterError(where, table, f"a table with keys among {sorted(allowed)}")
     for key in table:
         if key not in allowed:
             raise ParameterError(f"{where}.{key}", table[key], f"a known key, one of {sorted(allowed)}")

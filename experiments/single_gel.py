@@ -11,9 +11,9 @@ import time as _time
 
 import numpy as np
 
-from experiments.scene_chemistry import build_chemistry
+from experiments.scene_chemistry import build_chemistry, gel_params
 from experiments.scenes import require_keys
-from gels import Gel, GelParams, box_mesh
+from gels import Gel, box_mesh
 from experiments.world_scene import number_list
 from gel_errors import ParameterError, StabilityError, require_finite
 from gels.simulation import Simulation, steps_of
@@ -23,6 +23,9 @@ RUN_KEYS = {"dt", "t_end", "record_every", "mechanics_substeps", "check_every", 
             "limit_phi_change",
             "snapshot_every"}
 
+
+#: the top-level keys of a lone-gel scene (a world scene's are in experiments.world_scene)
+SCENE_KEYS = {"title", "description", "gel", "chemistry", "filaments", "run"}
 
 FILAMENT_KEYS = {"columns", "kb", "ka", "delta", "tip_length", "theta0"}
 
@@ -50,9 +53,10 @@ def build_filaments(table, mesh, stretch: float):
 
 
 def build_gel(scene: dict, seed=None) -> Gel:
+    require_keys(scene, SCENE_KEYS, "scene")
     gel_table = scene.get("gel", {})
     require_keys(gel_table, {"shape", "stretch", "params", "origin", "floor"}, "gel")
-    params = GelParams.from_mapping(gel_table.get("params", {}))
+    params = gel_params(gel_table.get("params", {}), "gel.params")
     mesh = box_mesh(tuple(gel_table.get("shape", (8, 8, 8))))
     stretch = gel_table.get("stretch", 1.0)
     if stretch == "equilibrium":

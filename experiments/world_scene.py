@@ -32,11 +32,10 @@ import os
 import numpy as np
 
 from experiments.run_checks import check_interval
-from experiments.scene_chemistry import light_from_table
+from experiments.scene_chemistry import bz_params as read_bz_params, gel_params, light_from_table
 from experiments.scenes import require_keys
-from gels import Gel, GelParams, box_mesh
+from gels import Gel, box_mesh
 from gels.bz import BZChemistry
-from gels.bz_params import BZParams
 from gels.equilibrium import equilibrium_stretch
 from gel_errors import ParameterError, StabilityError, require_finite
 
@@ -135,7 +134,7 @@ def build_world(scene: dict, seed=0):
 
     defaults = dict(scene.get("gel", {}))
     require_keys(defaults, {"shape", "stretch", "params"}, "gel")
-    params = GelParams.from_mapping(defaults.get("params", {}))
+    params = gel_params(defaults.get("params", {}), "gel.params")
     chem_table = dict(scene.get("chemistry", {"kind": "bz"}))
     require_keys(chem_table, {"kind", "integrator", "noise", "params", "u0", "v0", "start"},
                  "chemistry")
@@ -146,7 +145,7 @@ def build_world(scene: dict, seed=0):
         raise ParameterError("chemistry.start", start, "'steady_state' when u0 or v0 is given")
     if chem_table.get("kind", "bz") != "bz":
         raise ParameterError("chemistry.kind", chem_table.get("kind"), "'bz' in a world scene")
-    bz_params = BZParams.from_mapping(chem_table.get("params", {}))
+    bz_params = read_bz_params(chem_table.get("params", {}), "chemistry.params")
     light = light_from_table(scene.get("light"))
 
     entries = scene.get("gels")
