@@ -8,6 +8,7 @@ quotes or bare words, arrays), so ``--set gel.shape=[6,6,6]`` works.
 from __future__ import annotations
 
 import copy
+import os
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -32,14 +33,32 @@ def list_scenes() -> dict:
 
 
 def load_scene_text(name_or_path: str | None) -> tuple[str, str]:
-    """Return (scene name, TOML text) for a shipped name or a file path."""
+    """Return (scene name, TOML text) for a shipped name or a file path.
+
+    A shipped name wins over a file of the same name in the working folder.  A path
+    that does not exist, a folder and a file that is not text each get their own
+    message; a file whose text is not TOML is refused by :func:`parse_scene`.
+    """
     name = name_or_path or DEFAULT_SCENE
-    candidate = Path(name)
-    if candidate.suffix == ".toml" and candidate.exists():
-        return candidate.stem, candidate.read_text()
     shipped = scene_dir() / f"{name}.toml"
-    if shipped.is_file():
+    candidate = Path(name)
+    if candidate.name == name and shipped.is_file():
         return name, shipped.read_text()
+    if candidate.is_dir():
+        raise ParameterError("scene", name_or_path, "a scene name or a .toml file; this path "
+                             "is a folder")
+    if candidate.is_file():
+        try:
+            return candidate.stem, candidate.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ParameterError("scene", name_or_path, "a TOML scene file; this file is not "
+                                 "text (not UTF-8)") from None
+        except OSError as err:
+            raise ParameterError("scene", name_or_path,
+                                 f"a readable scene file ({err.strerror})") from None
+    if candidate.suffix == ".toml" or candidate.name != name:  # meant as a path
+        raise ParameterError("scene", name_or_path, f"an existing scene file; there is no file "
+                             f"{Path(os.path.abspath(candidate))}")
     raise ParameterError("scene", name_or_path,
                          f"a shipped scene ({', '.join(list_scenes())}) or a path to a .toml file")
 
@@ -76,10 +95,14 @@ SCENE_TABLES = ("gel", "box", "gels")
 
 def parse_scene(name: str, text: str) -> dict:
     """The scene table of a TOML text; malformed TOML, or a file describing no gel, is
-    refused as bad input (an empty file would otherwise run a default passive gel)."""
+    refused as bad input (an empty file would otherwise run a default passive gel).  A
+    file not named ``.toml`` that does not parse is said to be no TOML file at all."""
     try:
         scene = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
+        if Path(name).suffix != ".toml" and Path(name).is_file():
+            raise ParameterError("scene", name, f"a TOML scene file; this file is not TOML "
+                                 f"({err})") from None
         raise ParameterError("scene", name, f"valid TOML ({err})") from None
     if not any(key in scene for key in SCENE_TABLES):
         raise ParameterError("scene", name, "a scene with a [gel] table, or a [box] with "
