@@ -22,7 +22,7 @@ import pickle
 from pathlib import Path
 
 from chemotaxis.output import atomic_target
-from gel_errors import ParameterError
+from gel_errors import ParameterError, WriteError
 
 FORMAT = 3
 """Raised whenever a pickled class changes its attributes or the file layout changes (2:
@@ -50,8 +50,11 @@ def save_checkpoint(path, world, recorder, meta) -> Path:
     payload = pickle.dumps({"format": FORMAT, "world": world, "recorder": recorder,
                             "meta": meta}, protocol=pickle.HIGHEST_PROTOCOL)
     header = f"format {FORMAT} bytes {len(payload)} sha256 {hashlib.sha256(payload).hexdigest()}\n"
-    with atomic_target(path) as tmp, open(tmp, "wb") as fh:
-        fh.write(MAGIC + header.encode("ascii") + payload)
+    try:
+        with atomic_target(path) as tmp, open(tmp, "wb") as fh:
+            fh.write(MAGIC + header.encode("ascii") + payload)
+    except OSError as err:  # disk full, quota: the temporary file is gone, the old one stays
+        raise WriteError(path, f"{err.strerror or err}") from err
     return Path(path)
 
 

@@ -3,13 +3,28 @@
 A file is written to a temporary name in the destination folder and renamed
 into place only when complete (``os.replace`` is atomic on one file system), so
 a reader never sees half a file and an interrupted run leaves nothing behind.
+
+:func:`write_dataset` with ``replace=False`` never replaces a file: when the name was
+taken while the run computed, the dataset goes to the first free ``NAME-2.nc``,
+``NAME-3.nc``, ... (a hard link, which fails rather than replaces) and the path
+used is returned.  A write that fails (disk full, quota, I/O error, or the netCDF
+library's error for them) removes its temporary file and raises
+:class:`~gel_errors.WriteError` naming the path and the reason.
+
+Test hook: with the environment variable ``CHEMOTAXIS_TEST_FAIL_WRITE`` set to an errno
+name (``ENOSPC``, ``EIO``, ``EDQUOT``) every netCDF write first puts a few bytes into
+its temporary file and then fails with that ``OSError``, as a full disk would.  It
+exists for the tests of the failure path and is never set otherwise.
 """
 
 from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import errno
+import itertools
 import os
+import shutil
 import platform
 import tempfile
 from importlib import metadata
@@ -17,6 +32,10 @@ from pathlib import Path
 
 import numba
 import xarray as xr
+
+from gel_errors import WriteError
+
+FAIL_WRITE_VARIABLE = "CHEMOTAXIS_TEST_FAIL_WRITE"
 
 
 def package_version() -> str:
@@ -83,10 +102,69 @@ def atomic_target(path):
         raise
 
 
-def write_dataset(ds: xr.Dataset, path, groups: dict | None = None) -> Path:
-    """Write ``ds`` (and optional netCDF groups) to ``path`` atomically; return the path."""
-    with atomic_target(path) as tmp:
+def _injected_failure(tmp) -> None:
+    """The documented test hook (module docstring): fail as a full disk would."""
+    name = os.environ.get(FAIL_WRITE_VARIABLE)
+    if not name:
+        return
+    code = getattr(errno, name, errno.EIO)
+    with open(tmp, "wb") as fh:
+        fh.write(b"\x89HDF\r\n\x1a\n partial")
+    raise OSError(code, os.strerror(code), str(tmp))
+
+
+def _reason(err: BaseException, folder: Path) -> str:
+    if isinstance(err, OSError) and err.errno is not None:
+        return f"{err.strerror} ({errno.errorcode.get(err.errno, err.errno)})"
+    try:  # the netCDF library reports a full disk as "NetCDF: HDF error"
+        free = f"{shutil.disk_usage(folder).free / 1e6:.3g} MB free there"
+    except OSError:
+        free = "free space unknown"
+    return f"{err} ({free})"
+
+
+def _link_free_name(tmp, path: Path) -> Path:
+    """Give ``tmp`` the name ``path``, or the first free ``stem-N.suffix``, never
+    replacing a file."""
+    names = itertools.chain([path], (path.with_name(f"{path.stem}-{n}{path.suffix}")
+                                     for n in itertools.count(2)))
+    for name in names:
+        try:
+            os.link(tmp, name)
+        except FileExistsError:
+            continue
+        except OSError as err:  # no hard links here: check, then rename (a small race)
+            if err.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EMLINK):
+                raise
+            if name.exists():
+                continue
+            os.replace(tmp, name)
+            return name
+        os.unlink(tmp)
+        return name
+    raise AssertionError("unreachable")
+
+
+def write_dataset(ds: xr.Dataset, path, groups: dict | None = None, *,
+                  replace: bool = True) -> Path:
+    """Write ``ds`` (and optional netCDF groups) to ``path`` atomically; return the path
+    written (another one only with ``replace=False``, see the module docstring)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        _injected_failure(tmp)
         ds.to_netcdf(tmp, mode="w", engine="netcdf4")
         for name, group in (groups or {}).items():
             group.to_netcdf(tmp, mode="a", group=name, engine="netcdf4")
-    return Path(path)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are meant to be shared
+        if replace:
+            os.replace(tmp, path)
+            return path
+        return _link_free_name(tmp, path)
+    except (OSError, RuntimeError) as err:
+        raise WriteError(path, _reason(err, path.parent)) from err
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -1,8 +1,9 @@
 """The chemotaxis command line.
 
 Bad input and numerical stops print one line and exit with status 2; a run stopped by
-SIGINT or SIGTERM writes what it recorded and exits with 130 or 143; a traceback means
-a bug.  The simulation and analysis packages are imported only by the command that
+SIGINT or SIGTERM writes what it recorded and exits with 130 or 143; an output that
+could not be written (disk full, quota, I/O error) prints one line saying what was kept
+and exits with 74; a traceback means a bug.  The simulation and analysis packages are imported only by the command that
 needs them, so ``--help`` answers at once.
 """
 
@@ -36,7 +37,7 @@ def _cmd_run(args) -> int:
     ds, out = run_scene(args.scene, seed=args.seed, overrides=args.set or [], out=args.out,
                         t_end=args.t_end, quiet=args.quiet,
                         checkpoint_every=args.checkpoint_every, resume=args.resume,
-                        force=args.force)
+                        force=args.force, check_space=not args.no_space_check)
     print(f"  {ds.attrs['title']}: {ds.sizes['gel']} gel(s), {ds.attrs['steps']} steps of "
           f"dt = {ds.attrs['dt']} to t = {float(ds.time[-1]):.6g} T0 in "
           f"{ds.attrs['wall_time_s']:.1f} s ({ds.attrs['stop_reason']})")
@@ -172,6 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "overrides and seed; a larger --t-end extends the run)")
     run.add_argument("--force", action="store_true",
                      help="overwrite an existing output file (refused otherwise)")
+    run.add_argument("--no-space-check", action="store_true",
+                     help="start even when the estimated output exceeds the free space")
     run.set_defaults(func=_cmd_run)
     scenes = sub.add_parser("scenes", help="list the shipped scenes")
     scenes.set_defaults(func=_cmd_scenes)
@@ -233,6 +236,9 @@ def main(argv=None) -> int:
         if isinstance(err, RunInterrupted):
             print(f"chemotaxis: {err}", file=sys.stderr)
             return err.exit_code
+        if "gel_errors" in sys.modules and isinstance(err, sys.modules["gel_errors"].WriteError):
+            print(f"chemotaxis: write failed: {err}", file=sys.stderr)
+            return sys.modules["gel_errors"].WRITE_FAILED_STATUS
         if not _expected_error(err):
             raise
         kind = "numerical stop" if isinstance(err, RuntimeError) else "bad input"

@@ -7,25 +7,39 @@ SIGINT and SIGTERM stop the run between two whole steps (:mod:`experiments.stopp
 then, as after a failed stability check, everything recorded so far is written with
 ``stop_reason`` saying why, and the run raises (:class:`~experiments.stopping.RunInterrupted`
 or the :class:`~gel_errors.StabilityError`), so the command line exits non-zero.
+
+One writer per output: the run holds ``<out>.lock`` (:mod:`experiments.output_lock`)
+from before it builds anything to its end, and writes without replacing a file that
+appeared meanwhile (it keeps its result under a free name and says so).  Before the
+first step it estimates the output's size against the free space
+(:mod:`experiments.output_size`) and starts timing its first steps
+(:mod:`experiments.wall_estimate`).  A write that fails raises
+:class:`~gel_errors.WriteError` saying what was kept: the checkpoint, or nothing.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from chemotaxis.output import standard_attributes, write_dataset
+from experiments.output_lock import output_lock
 from experiments.output_path import check_output_path
+from experiments.output_size import check_room, estimate_bytes, record_counts
 from experiments.progress import Progress
 from experiments.run_checks import check_checkpoint_every, check_run_times, check_seed
 from experiments.scenes import load_scene
 from experiments.stopping import RunInterrupted, StopSignals, signal_name
-from gel_errors import ParameterError, StabilityError
+from experiments.wall_estimate import WallEstimate
+from gel_errors import ParameterError, StabilityError, WriteError
+from gels.simulation import steps_of
 
 
 def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, quiet=True,
-              checkpoint_every=None, resume=False, force=False, observer=None):
+              checkpoint_every=None, resume=False, force=False, observer=None,
+              check_space=True):
     """Run a scene and write its dataset; return ``(dataset, path)``.
 
     An existing output file is refused unless ``force`` (or it is the partial file of
@@ -36,7 +50,10 @@ def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, qu
     an uninterrupted run, provided scene, overrides and seed are the checkpoint's (a
     larger ``t_end`` extends the run).  The checkpoint is removed when the run
     reaches ``t_end``.  ``observer``, if given, is called with ``(t, t_end)`` at every
-    record, even when ``quiet`` (an ensemble replica's status file).
+    record, even when ``quiet`` (an ensemble replica's status file).  ``check_space=False``
+    skips the comparison of the estimated output size with the free space.  Another live
+    run on ``out`` is refused; a file that appears at ``out`` during the run is left
+    alone and the result goes to ``NAME-2.nc`` (the path returned says where).
     """
     from experiments.world_scene import is_world_scene
 
@@ -55,11 +72,49 @@ def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, qu
     from chemotaxis.checkpoint import checkpoint_path
     resuming = resume and checkpoint_path(out).exists()
     check_output_path(out, force=force or resuming)
-    about = {"name": name, "scene": scene, "text": text, "overrides": overrides, "seed": seed}
-    if not world_scene:
-        return _run_lone_gel(about, out, quiet, observer)
-    from experiments.world_run import run_world
-    return run_world(about, out, quiet, checkpoint_every, resuming, observer)
+    about = {"name": name, "scene": scene, "text": text, "overrides": overrides, "seed": seed,
+             "replace": force or resuming, "check_space": check_space, "quiet": quiet}
+    with output_lock(out):
+        if not world_scene:
+            return _run_lone_gel(about, out, quiet, observer)
+        from experiments.world_run import run_world
+        return run_world(about, out, quiet, checkpoint_every, resuming, observer)
+
+
+def before_first_step(about, out, model, make_recorder, simulation, run) -> None:
+    """Refuse an output that will not fit (unless told not to check), then time the
+    first steps for the wall-time estimate."""
+    t_end = float(run.get("t_end", 100.0))
+    if about["check_space"]:
+        counts = record_counts(run, model.dt, t_end, steps_of(run.get("record_every", 1.0),
+                                                              model.dt))
+        check_room(out, estimate_bytes(model, make_recorder, counts))
+    simulation.add(WallEstimate(simulation.stop_step, announce=not about["quiet"]), 1,
+                   at_start=False, geometry=False)
+
+
+def write_result(ds, out, groups, about, checkpoint=None, world=True) -> Path:
+    """Write the run's dataset (:func:`chemotaxis.output.write_dataset`); return the path
+    used.  A failed write raises :class:`WriteError` saying what was kept."""
+    try:
+        path = write_dataset(ds, out, groups, replace=about["replace"])
+    except WriteError as err:
+        raise WriteError(err.path, err.reason, kept_text(checkpoint, world)) from err
+    if path != Path(out):
+        print(f"chemotaxis: {out} appeared while this run computed (another process wrote "
+              f"it); it is left as it is and this run's result is kept as {path}",
+              file=sys.stderr)
+    return path
+
+
+def kept_text(checkpoint, world: bool) -> str:
+    if checkpoint is not None and Path(checkpoint).exists():
+        return (f"the run's state is kept in {checkpoint}: to write the output elsewhere "
+                f"without computing again, move it to OTHER.checkpoint and run the same "
+                f"command with --resume --out OTHER")
+    why = ("it was asked for no checkpoint (--checkpoint-every T keeps the state for this)"
+           if world else "a lone gel has no checkpoints")
+    return f"the result of this run is lost: it was held in memory only, and {why}"
 
 
 def _run_lone_gel(about, out, quiet, observer=None):
@@ -67,17 +122,21 @@ def _run_lone_gel(about, out, quiet, observer=None):
 
     run = about["scene"].get("run", {})
     progress = Progress(run.get("t_end", 100.0), not quiet, observer=observer)
+
+    def before_run(stepper, make_recorder, simulation):
+        before_first_step(about, out, stepper, make_recorder, simulation, run)
+
     with StopSignals() as signals:  # a signal while writing waits for the file
         ds, groups, error = run_single_gel(about["scene"], seed=about["seed"],
                                            scene_name=about["name"], scene_text=about["text"],
                                            overrides=about["overrides"],
                                            progress=lambda s: progress(s.time),
-                                           stop=signals.requested)
+                                           stop=signals.requested, before_run=before_run)
         progress.close()
         signum = signals.signum if error is None else None
         if signum is not None:
             ds.attrs["stop_reason"] = stop_reason_for(signum, ds.attrs["steps"] * ds.attrs["dt"])
-        write_dataset(ds, out, groups)
+        out = write_result(ds, out, groups, about, world=False)
     finish(ds, out, error, signum)
     return ds, out
 

@@ -83,7 +83,7 @@ def build_gel(scene: dict, seed=None) -> Gel:
 
 
 def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", overrides=(),
-                   progress=None, stop=None):
+                   progress=None, stop=None, before_run=None):
     """Run a lone-gel scene; return ``(dataset, groups, error)``.
 
     The dataset has the layout of every run (:mod:`chemotaxis.recording`, one gel);
@@ -91,7 +91,8 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
     it; ``error`` is the :class:`StabilityError` that stopped the run, or None; the
     dataset holds everything recorded up to the stop either way.  ``progress(stepper)``
     is called at every record; ``stop()`` is asked after every whole step (see
-    :class:`gels.simulation.Simulation`).
+    :class:`gels.simulation.Simulation`).  ``before_run(stepper, make_recorder,
+    simulation)``, when given, is called once everything is built, before the first step.
     """
     from chemotaxis.recording import RunRecorder
     from experiments.run import run_attributes
@@ -104,16 +105,21 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
                                check_every=run.get("check_every", 1),
                                limit_every=run.get("limit_every", 200),
                                limit_phi_change=run.get("limit_phi_change") or None)
-    recorder = RunRecorder(stepper, snapshot_every=run.get("snapshot_every"))
+    def make_recorder():
+        return RunRecorder(stepper, snapshot_every=run.get("snapshot_every"))
+
+    recorder = make_recorder()
+    simulation = Simulation(stepper, run.get("t_end", 100.0), stop=stop)
+    record_every = steps_of(run.get("record_every", 1.0), stepper.dt)
+    simulation.add(recorder, record_every)
+    if progress is not None:
+        simulation.add(progress, record_every, geometry=False)
+    if before_run is not None:
+        before_run(stepper, make_recorder, simulation)
     start = _time.perf_counter()
     stop_reason = "t_end reached"
     error = None
     try:
-        simulation = Simulation(stepper, run.get("t_end", 100.0), stop=stop)
-        record_every = steps_of(run.get("record_every", 1.0), stepper.dt)
-        simulation.add(recorder, record_every)
-        if progress is not None:
-            simulation.add(progress, record_every, geometry=False)
         simulation.run()
     except StabilityError as err:
         stop_reason = f"stopped by a failed check at t = {stepper.time:.6g}: {err}"

@@ -5,20 +5,25 @@ run must have the identity (scene, overrides, seed) stored in its checkpoint
 (:mod:`experiments.resume`); its end time comes from the command line, and when it
 differs from the one the checkpoint was started with, the attribute ``t_end_changed``
 says so.  A signal stops the loop between two whole steps, so the checkpoint saved
-then continues exactly like an uninterrupted run.
+then continues exactly like an uninterrupted run.  With ``--checkpoint-every`` a run
+that reaches its end saves a last checkpoint before it writes the netCDF file, so a
+failed write (a full disk) loses no computing: ``--resume`` writes the output from it.
+The checkpoint is removed once the output is written.
 """
 
 from __future__ import annotations
 
 import time as _time
 
-from chemotaxis.output import write_dataset
+import sys
+
 from experiments.progress import Progress
 from experiments.resume import require_reachable_end, require_same_run, run_identity
-from experiments.run import finish, run_attributes, stop_reason_for
+from experiments.run import (before_first_step, finish, run_attributes, stop_reason_for,
+                             write_result)
 from experiments.run_checks import check_interval
 from experiments.stopping import StopSignals
-from gel_errors import StabilityError
+from gel_errors import StabilityError, WriteError
 from gels.simulation import Simulation, steps_of
 
 
@@ -52,8 +57,15 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
     from chemotaxis import checkpoint as ckpt_module
 
     ckpt = ckpt_module.checkpoint_path(out)
+    from chemotaxis.recording import RunRecorder
+
     world, recorder, run, wall_before, extra, identity = _start(about, ckpt, resuming, quiet)
     t_end = run["t_end"]
+
+    def make_recorder():
+        return RunRecorder(world, snapshot_every=run.get("snapshot_every"),
+                           frame_every=check_interval(run, "frame_every"))
+
     progress = Progress(t_end, not quiet, start_time=world.time, observer=observer)
     start = _time.perf_counter()
 
@@ -70,8 +82,10 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
             simulation.add(recorder, record_every)
             simulation.add(lambda w: progress(w.time), record_every, geometry=False)
             if checkpoint_every:
-                simulation.add(save, steps_of(checkpoint_every, world.dt), at_start=False,
+                simulation.add(lambda w: _scheduled_checkpoint(save, w),
+                               steps_of(checkpoint_every, world.dt), at_start=False,
                                at_stop=False, geometry=False)
+            before_first_step(about, out, world, make_recorder, simulation, run)
             simulation.run()
         except StabilityError as err:
             stop_reason = f"stopped by a failed check at t = {world.time:.6g}: {err}"
@@ -81,14 +95,34 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
         if signals.signum is not None and error is None:
             signum = signals.signum
             stop_reason = stop_reason_for(signum, world.time)
-            if checkpoint_every:
-                save(world)
-                saved = ckpt
+        if checkpoint_every and error is None:  # the state, before the file that may fail
+            saved = _final_checkpoint(save, world, ckpt)
         attrs = run_attributes(world, about, wall_before + _time.perf_counter() - start,
                                stop_reason, extra)
         ds, groups = recorder.datasets(attrs)
-        write_dataset(ds, out, groups)
+        out = write_result(ds, out, groups, about, saved)
     if stop_reason == "t_end reached" and ckpt.exists():
         ckpt.unlink()  # only once the result is safely written
-    finish(ds, out, error, signum, saved)
+    finish(ds, out, error, signum, saved if signum is not None else None)
     return ds, out
+
+
+def _scheduled_checkpoint(save, world) -> None:
+    """A checkpoint on the schedule; one that cannot be written (the last one stays) does
+    not stop the run."""
+    try:
+        save(world)
+    except WriteError as err:
+        print(f"chemotaxis: {err}; the run goes on (the last checkpoint stays)",
+              file=sys.stderr)
+
+
+def _final_checkpoint(save, world, ckpt):
+    """Save the last state; the checkpoint's path, or None when that write failed too
+    (then the netCDF file is still tried: it is the smaller of the two)."""
+    try:
+        save(world)
+    except WriteError as err:
+        print(f"chemotaxis: {err}; trying the output file anyway", file=sys.stderr)
+        return None
+    return ckpt

@@ -1,7 +1,7 @@
 """Error types shared by every package of the project (the bottom layer: imports nothing
 of the project, and every package may import it).
 
-Two families, as the house style asks:
+Two families, as the house style asks, and a third for the file system:
 
 * :class:`ParameterError` (a ``ValueError``) for bad input.  Its message names the
   parameter, the value given and the allowed range.
@@ -9,7 +9,12 @@ Two families, as the house style asks:
   check that failed, the step and time, where it happened (gel, element, node or
   cell), the offending value and the limit, and a hint of what to change.
 
-The command line turns either into one line and exit status 2.
+* :class:`WriteError` (an ``OSError``) for an output that could not be written (disk
+  full, quota, I/O error): it names the path and the system's reason, and the run
+  layer adds what was kept.
+
+The command line turns the first two into one line and exit status 2, a
+:class:`WriteError` into one line and :data:`WRITE_FAILED_STATUS`.
 """
 
 from __future__ import annotations
@@ -71,6 +76,24 @@ class StabilityError(RuntimeError):
         if hint:
             msg += f"; {hint}"
         super().__init__(msg)
+
+
+WRITE_FAILED_STATUS = 74
+"""Exit status of a run whose output could not be written (``EX_IOERR`` of sysexits.h)."""
+
+
+class WriteError(OSError):
+    """A file could not be written; ``path``, ``reason`` (the system's words) and
+    ``kept`` (what the run kept instead, or why nothing was)."""
+
+    def __init__(self, path, reason: str, kept: str = ""):
+        self.path = str(path)
+        self.reason = reason
+        self.kept = kept
+        super().__init__(f"cannot write {self.path}: {reason}" + (f"; {kept}" if kept else ""))
+
+    def __reduce__(self):  # picklable across processes (dask workers)
+        return (type(self), (self.path, self.reason, self.kept))
 
 
 def require_finite(name: str, value: float) -> float:
