@@ -123,6 +123,26 @@ def _reason(err: BaseException, folder: Path) -> str:
     return f"{err} ({free})"
 
 
+def _release_space(tmp) -> None:
+    """Give back the space of the removed temporary file ``tmp``.
+
+    When the disk fills, the netCDF library's close fails and it keeps the file open, so
+    the removed file would hold its blocks until the process ends (an ensemble worker
+    lives on).  Truncating that descriptor frees them; it is not closed, since the
+    library still owns it.  (Linux: found through /proc/self/fd; elsewhere nothing.)"""
+    gone = f"{os.path.abspath(tmp)} (deleted)"
+    try:
+        fds = os.listdir("/proc/self/fd")
+    except OSError:
+        return
+    for fd in fds:
+        try:
+            if os.readlink(f"/proc/self/fd/{fd}") == gone:
+                os.ftruncate(int(fd), 0)
+        except OSError:
+            continue
+
+
 def _link_free_name(tmp, path: Path) -> Path:
     """Give ``tmp`` the name ``path``, or the first free ``stem-N.suffix``, never
     replacing a file."""
@@ -164,6 +184,9 @@ def write_dataset(ds: xr.Dataset, path, groups: dict | None = None, *,
             return path
         return _link_free_name(tmp, path)
     except (OSError, RuntimeError) as err:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        _release_space(tmp)
         raise WriteError(path, _reason(err, path.parent)) from err
     finally:
         if os.path.exists(tmp):

@@ -5,7 +5,9 @@ A run that computes for ten hours and then finds the disk full loses the ten hou
 space of the output's file system.  The estimate records the model once into a scratch
 recorder (one record, one snapshot, one movie frame, as the run's recorder would take
 them), measures the bytes of each, and multiplies by the counts the run's schedule
-gives; the netCDF layout adds a fixed overhead per file.  It counts the output file
+gives; the netCDF layout adds a fixed overhead per file and group.  Measured on
+shipped scenes the files come out at 0.9-1 times the estimate (a file of a few tens
+of kB, mostly overhead, at half of it).  It counts the output file
 only (a checkpoint, with ``--checkpoint-every``, needs room of its own).
 """
 
@@ -17,8 +19,10 @@ import shutil
 from experiments.output_path import nearest_existing
 from gel_errors import ParameterError
 
-OVERHEAD_BYTES = 200_000
-"""netCDF/HDF5 headers, attributes and the fixed variables of a file, rounded up."""
+OVERHEAD_BYTES = 40_000
+"""netCDF/HDF5 headers and attributes of a file (20-35 kB measured), rounded up."""
+GROUP_OVERHEAD_BYTES = 20_000
+"""The same for each netCDF group (snapshots, frames: about 10 kB measured), rounded up."""
 
 
 def _bytes_by_dimension(datasets, dimension: str) -> tuple[float, float]:
@@ -53,7 +57,7 @@ def estimate_bytes(model, make_recorder, counts: dict) -> int:
     scratch(model)
     root, groups = scratch.datasets({})
     datasets = [root] + list(groups.values())
-    total = OVERHEAD_BYTES
+    total = OVERHEAD_BYTES + GROUP_OVERHEAD_BYTES * len(groups)
     for dimension, count in counts.items():
         per_entry, _ = _bytes_by_dimension(datasets, dimension)
         total += per_entry * count
