@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from scipy.spatial import ConvexHull
 
+from analysis.selection import check_figure_folder
 from gel_errors import ParameterError
 
 #: frames per second by default
@@ -153,11 +154,14 @@ def write_movie(run, out=None, fps: int = FPS, force: bool = False) -> tuple[Pat
     out = Path(out) if out is not None else default_output(run)
     if out.suffix.lower() not in FORMATS:
         raise ParameterError("out", str(out), f"a file name ending in one of {list(FORMATS)}")
+    if out.is_dir():
+        raise ParameterError("out", str(out), "a file name (this is an existing folder)")
     if out.exists() and not force:
         raise ParameterError("out", str(out), "a file that does not exist yet (or --force to "
                              "replace it)")
-    frames = movie_frames(run)
+    check_figure_folder(out.parent, "out", out)  # before the frames are read
     writer = _writer(out, fps)
+    frames = movie_frames(run)
     n = frames.time.size
     stride = math.ceil(n / GIF_MAX_FRAMES) if out.suffix.lower() == ".gif" else 1
     chosen = range(0, n, stride)

@@ -81,19 +81,21 @@ def open_result(path: Path) -> tuple[xr.Dataset | None, str]:
     return ds, ""
 
 
-def check_figure_folder(folder) -> Path:
-    """``folder`` for the figures, once it is known to be (or to become) a writable folder."""
+def check_figure_folder(folder, name: str = "--figures", value=None) -> Path:
+    """``folder`` for the figures, once it is known to be (or to become) a writable folder
+    (a refusal names ``name`` and ``value``, by default the folder)."""
     folder = Path(folder)
+    value = str(folder if value is None else value)
     base = folder
     while not base.exists() and base != base.parent:
         base = base.parent
     if not base.is_dir():
-        raise ParameterError("--figures", str(folder), f"a folder ({base} is a file)")
+        raise ParameterError(name, value, f"a folder ({base} is a file)")
     try:
         fd, probe = tempfile.mkstemp(prefix=".analysis-probe-", dir=base)
     except OSError as err:
-        raise ParameterError("--figures", str(folder),
-                                 f"a folder this process can write to ({err.strerror})") from None
+        raise ParameterError(name, value,
+                             f"a folder this process can write to ({err.strerror})") from None
     os.close(fd)
     os.unlink(probe)
     return folder

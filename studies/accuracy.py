@@ -26,8 +26,9 @@ import numba
 import numpy as np
 import xarray as xr
 
+from experiments.output_path import check_writable_folder
 from experiments.scenes import apply_overrides, load_scene
-from gel_errors import StabilityError
+from gel_errors import ParameterError, StabilityError
 
 LADDERS = {"explicit_euler": [0.0025, 0.00125],
            "rosenbrock": [0.08, 0.04, 0.02, 0.01]}
@@ -186,6 +187,13 @@ def format_table(res):
     return "\n".join(lines)
 
 
+def check_result_folder(folder) -> None:
+    """Refuse (``--out``), before any run, a folder that cannot hold the results."""
+    if Path(folder).exists() and not Path(folder).is_dir():
+        raise ParameterError("--out", str(folder), "a folder (this is an existing file)")
+    check_writable_folder("--out", folder)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scene", nargs="?", default="bz-gel")
@@ -193,6 +201,7 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", default="accuracy")
     args = ap.parse_args(argv)
+    check_result_folder(args.out)
     res = study(args.scene, args.t_end, repeats=args.repeats)
     print(format_table(res))
     out = Path(args.out)

@@ -58,6 +58,8 @@ def main(argv=None):
     ap.add_argument("--json", default="bench.json")
     ap.add_argument("--quick", action="store_true", help="small sizes only")
     args = ap.parse_args(argv)
+    from experiments.output_path import check_output_path
+    check_output_path(args.json, force=True, name="--json")  # before, not after, the work
     report = {"machine": platform.platform(), "cpus": os.cpu_count(),
               "numba": numba.__version__, "threads": numba.config.NUMBA_NUM_THREADS,
               "load_average_start": os.getloadavg()}
@@ -79,7 +81,8 @@ def main(argv=None):
     report["load_average_end"] = os.getloadavg()
     print(f"peak memory {report['peak_rss_mb']:.0f} MB; load average at the end "
           f"{report['load_average_end'][0]:.2f}")
-    with open(args.json, "w") as fh:
+    from chemotaxis.output import atomic_target
+    with atomic_target(args.json) as tmp, open(tmp, "w") as fh:
         json.dump(report, fh, indent=1)
     print(f"written {args.json}")
     return report
