@@ -34,16 +34,15 @@ class DieWhileWriting(_Fault):
 
     def install(self) -> None:
         import experiments.run as run_module
-        import experiments.world_run as world_run_module
 
-        def dying_writer(ds, path, groups=None):
+        def dying_writer(ds, path, groups=None, **options):
             path = Path(path)
             fd, _tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
                                         dir=path.parent)
             os.write(fd, b"\x89HDF\r\n\x1a\n half a file")
             os._exit(1)
 
-        run_module.write_dataset = world_run_module.write_dataset = dying_writer
+        run_module.write_dataset = dying_writer  # the one writer of lone gels and worlds
 
 
 class DieAfterCheckpoint(_Fault):
