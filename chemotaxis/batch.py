@@ -44,7 +44,7 @@ from gels.bz import BZChemistry
 from chemotaxis.state_checks import mechanics_ok
 from gels.checks import mechanical_rates, start_vector
 from chemotaxis.occupancy import nearest_element
-from gels.bz_reaction import amounts_state_ok, react_element
+from gels.bz_reaction import IMPLICIT_MAX_ITER, amounts_state_ok, implicit_stage_1, react_element
 from gel_errors import ParameterError
 from gels.mechanics import element_range, gather_one
 from gels.transport import transport_one
@@ -208,6 +208,36 @@ def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi
                                       eps[g], q[g], f[g], scheme[g])
             fallback[g] = n_fb
             reaction_change[g] = U[e0:e1].sum() - before
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def batch_implicit_reaction(element_start, U, W, element_volume, element_phi, light, reaction,
+                            eps, q, f, c, rho_U, rho_W, unconverged):
+    """An implicit reaction stage of the coupled step for every element of every reacting
+    gel, in place on the amounts: ``Y - c V R(Y / V) = B``, B the amounts on entry
+    (:func:`gels.bz_reaction.implicit_stage_1` at fixed volume and phi).  ``rho_U``,
+    ``rho_W`` receive the increments ``Y - B`` (the reaction's part of the stage, which
+    the budget counts); ``unconverged[g]`` the elements whose Newton iteration did not
+    converge.  Elements of gels without reaction keep their amounts (increments 0)."""
+    for g in prange(element_start.shape[0] - 1):
+        e0 = element_start[g]
+        e1 = element_start[g + 1]
+        bad = 0
+        for i in range(e0, e1):
+            if not reaction[g]:
+                rho_U[i] = 0.0
+                rho_W[i] = 0.0
+                continue
+            vol = element_volume[i]
+            u, v, it = implicit_stage_1(U[i] / vol, W[i] / vol, 1.0 - element_phi[i],
+                                        light[i], c, eps[g], q[g], f[g])
+            if it > IMPLICIT_MAX_ITER:
+                bad += 1
+            rho_U[i] = u * vol - U[i]
+            rho_W[i] = v * vol - W[i]
+            U[i] += rho_U[i]
+            W[i] += rho_W[i]
+        unconverged[g] = bad
 
 
 @njit(cache=True)
@@ -452,6 +482,12 @@ class GelBatch:
         for g in self.gels:
             g.geometry_current = False
 
+    def set_positions(self, positions):
+        """Copy ``positions`` into every gel's nodes (their geometry goes stale)."""
+        np.copyto(self.node_positions, positions)
+        for g in self.gels:
+            g.geometry_current = False
+
     def state_ok(self) -> bool:
         return bool(batch_state_ok(self.node_positions, self.element_min_jacobian,
                                    self.element_phi, self.U, self.W, self.element_volume,
@@ -514,6 +550,19 @@ class GelBatch:
                 chem.last_reaction_change = change[i]
             total += chem.last_reaction_change
         return total
+
+    def implicit_reaction(self, c, time, rho_U, rho_W) -> int:
+        """:func:`batch_implicit_reaction` with ``c = gamma dt``; the light at ``time``.
+        Returns the number of elements whose Newton iteration did not converge."""
+        es = self.element_start
+        for i, g in enumerate(self.gels):
+            if g.chemistry.light is not None:
+                g.chemistry.light.evaluate(g.element_centroid, time,
+                                           self.light[es[i]:es[i + 1]])
+        batch_implicit_reaction(es, self.U, self.W, self.element_volume, self.element_phi,
+                                self.light, self.reaction, self.eps, self.q, self.f, c,
+                                rho_U, rho_W, self.fallback)
+        return int(self.fallback.sum())
 
     def handover(self, new_cells, new_start, covered, old_cells, old_start, uncovered, u_flat,
                  h, shape, cell_volume):

@@ -54,13 +54,17 @@ from gels.checks import check_mechanics
 from gels.constitutive import mobility
 from gel_errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
+from gels.rkc import coefficients as rkc_coefficients, stages_for
 from gels.simulation import Callback, Simulation, steps_of
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
                           outer_threads, threads_for)
 
 
-COUPLINGS = ("euler", "heun")
+COUPLINGS = ("euler", "heun", "symmetric")
+#: ARS(2,2,2): gamma = 1 - 1/sqrt(2), delta = 1 - 1/(2 gamma)
+ARS_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+ARS_DELTA = 1.0 - 1.0 / (2.0 * ARS_GAMMA)
 
 
 class GelSlot:
@@ -108,6 +112,15 @@ class World:
     #: continues with it; the Heun work arrays are made on first use
     coupling = "euler"
     _heun_U = _heun_inflow = None
+    _rkc_work = _imex_work = None
+    _move_rate = 0.0
+    #: elements whose implicit reaction stage did not converge (the symmetric step)
+    implicit_unconverged = 0
+    #: diagnostics of the order study (``studies.order_study``): ``hold_nodes`` keeps every
+    #: node where it is (no move, so no hand-over either); ``hold_occupancy`` lets the
+    #: nodes move but keeps the cells' owners (no hand-over)
+    hold_nodes = False
+    hold_occupancy = False
 
     def __init__(self, gels, grid, contact=None, dt=0.02, mechanics_substeps="auto",
                  safety=0.5, check_every=1, limit_every=500, adaptive_threads=True,
@@ -183,6 +196,8 @@ class World:
         state["_threads_held"] = False  # a checkpoint is written inside run()
         state.pop("_heun_U", None)  # work arrays, remade on first use
         state.pop("_heun_inflow", None)
+        state.pop("_rkc_work", None)
+        state.pop("_imex_work", None)
         return state
 
     def __setstate__(self, state):
@@ -315,7 +330,10 @@ class World:
                                  hint=f"use dt <= {lim:.4g} or a coarser grid")
         # the rates of the gel and of the contact springs add on a node in contact
         move_limit = 2.0 / (2.0 / limits["mechanics"] + contact_rate)
-        if self.mechanics_substeps == "auto":
+        self._move_rate = 2.0 / move_limit
+        if self.coupling == "symmetric":
+            pass  # the RKC2 move takes as many stages as its rate asks (_move_rkc)
+        elif self.mechanics_substeps == "auto":
             self.n_sub = max(1, math.ceil(self.dt / (self.safety * move_limit)))
         else:
             self.n_sub = int(self.mechanics_substeps)
@@ -354,6 +372,8 @@ class World:
             self.work["contact_items"] = self.contact.last_close_work
         t1 = _time.perf_counter()
         b.velocity(self.contact is not None)
+        if self.hold_nodes:  # held in place: at rest, so no solvent flows either
+            b.node_velocity[:] = 0.0
         t2 = _time.perf_counter()
         self.timers["contact"] += t1 - t0
         self.timers["gels"] += t2 - t1
@@ -433,6 +453,9 @@ class World:
             self.check()
         before = self.budget["gels"] + self.budget["solution"]  # the totals after the last step
         parts_before = self.timers["exchange"] + self.timers["solution"]
+        if self.coupling == "symmetric":
+            self._step_symmetric(before, parts_before)
+            return
         t0 = _t.perf_counter()
         if self.coupling == "heun":
             self._explicit_heun()
@@ -443,7 +466,7 @@ class World:
             self._solution_step()
         t3 = _t.perf_counter()
         h = self.dt / self.n_sub
-        for sub in range(self.n_sub):
+        for sub in range(0 if self.hold_nodes else self.n_sub):
             if sub > 0:
                 self._mechanics_state()
             batch.move(h)
@@ -454,7 +477,8 @@ class World:
         self._mechanics_state()
         self._state_current = True
         t4b = _t.perf_counter()
-        self.update_occupancy()
+        if not (self.hold_nodes or self.hold_occupancy):
+            self.update_occupancy()
         t5 = _t.perf_counter()
         # exchange() and _solution_step() add their own times; "gels" gets the rest
         timers = self.timers
@@ -464,15 +488,150 @@ class World:
         self.step_count += 1
         self.time = self.step_count * self.dt
 
-    def _solution_step(self):
+    def _step_symmetric(self, before, parts_before):
+        """The symmetric composition ``R(dt/2) M(dt/2) X(dt) M(dt/2) R(dt/2)``
+        (docs/model.md, "Coupled step"): the reaction R by ROS2, the node move M by RKC2
+        (:func:`gels.rkc.rkc_step`) and the explicit part X by Heun, each second order, in
+        a palindrome, so the step is second order; the hand-over runs at the mid-point,
+        between the two halves of the move, where X then finds the labels of its geometry.
+
+        On entry the geometry of the current nodes is computed (the last step's end or the
+        start of :meth:`_step`); on exit too, for the next step's checks, while the node
+        velocities there are stale (the next step's first reaction changes W, and the
+        velocities are computed after it)."""
+        _t = _time
+        batch = self._batch
+        half = 0.5 * self.dt
+        t0 = _t.perf_counter()
+        self._move_rkc(half)
+        self._mechanics_state()
+        t1 = _t.perf_counter()
+        if not (self.hold_nodes or self.hold_occupancy):
+            self.update_occupancy()
+        t2 = _t.perf_counter()
+        reaction_gels = self._chemistry_imex()
+        self._mechanics_state()  # the velocities of the new W start the second half
+        self._move_rkc(half)
+        self._mechanics_state()
+        self._state_current = True
+        t3 = _t.perf_counter()
+        timers = self.timers
+        timers["gels"] += (t3 - t0) - (t2 - t1) - (timers["exchange"] + timers["solution"]
+                                                   - parts_before)
+        timers["exchange"] += t2 - t1
+        self._account(before, reaction_gels)
+        self.step_count += 1
+        self.time = self.step_count * self.dt
+
+    def _chemistry_imex(self):
+        """The chemistry over dt at frozen geometry by the IMEX scheme ARS(2,2,2) (Ascher,
+        Ruuth and Spiteri, Appl. Numer. Math. 25, 151, 1997; docs/model.md, "Coupled
+        step"): the exchange, the gel transport and the solution step T explicit, the
+        gels' reaction R implicit, with ``gamma = 1 - 1/sqrt(2)``, ``delta = 1 - 1/(2 gamma)``:
+
+            Y2 = y + gamma dt T(y) + gamma dt R(Y2)
+            y1 = y + dt (delta T(y) + (1 - delta) T(Y2)) + dt ((1 - gamma) R(Y2) + gamma R(y1))
+
+        Second order, L-stable in R and stiffly accurate, so the fast reaction does not
+        split from the transport.  Each T conserves the total amount (the exchange
+        moves the same flux out of one side and into the other), so the step's change of
+        the total is the reaction's increments plus the solution's reaction and wall loss
+        (the budget, :meth:`_account`).  Returns the reaction's change of U in the gels."""
+        batch, grid, dt = self._batch, self.grid, self.dt
+        gamma, delta = ARS_GAMMA, ARS_DELTA
+        U0, W0, T1, rho_U, rho_W = self._imex_buffers()
+        np.copyto(U0, batch.U)
+        np.copyto(W0, batch.W)
+        # stage 1: T at y_n, over gamma dt, then the implicit reaction
+        self.exchange(spread=False)
+        batch.chemistry(gamma * dt, self.time, reaction=False)
+        np.copyto(T1, batch.rate)
+        inflow1 = batch.inflow.copy()
+        grid.start_stages()
+        self._solution_step(gamma * dt)
+        batch.spread(grid.u.reshape(-1), gamma * dt, 1.0 / self._cell_volume)
+        grid.next_stage()
+        unconverged = batch.implicit_reaction(gamma * dt, self.time + gamma * dt, rho_U, rho_W)
+        react = (1.0 - gamma) / gamma * float(rho_U.sum())
+        # stage 2: T at Y2, then the explicit sum and the implicit reaction at t + dt.  The
+        # nodes and the occupancy stay put, but the node velocities (the solvent's flow
+        # in the transport and through the surface) follow W: they are evaluated at Y2
+        self._mechanics_state()
+        self.exchange(spread=False)
+        U = batch.U
+        np.multiply(T1, delta * dt, out=U)
+        U += U0
+        U += ((1.0 - gamma) / gamma) * rho_U
+        np.multiply(rho_W, (1.0 - gamma) / gamma, out=batch.W)
+        batch.W += W0
+        batch.chemistry((1.0 - delta) * dt, self.time, reaction=False)
+        self._solution_step(dt)
+        batch.spread(grid.u.reshape(-1), dt, 1.0 / self._cell_volume)
+        grid.finish_stages(delta / gamma, 1.0 - delta)
+        unconverged += batch.implicit_reaction(gamma * dt, self.time + dt, rho_U, rho_W)
+        react += float(rho_U.sum())
+        self.implicit_unconverged += unconverged
+        for g, a, b in zip(self.gels, inflow1.tolist(), batch.inflow.tolist()):
+            g.chemistry.last_surface_inflow = delta / gamma * a + b
+        return react
+
+    def _imex_buffers(self):
+        bufs = self._imex_work
+        n = self._batch.U.shape
+        if bufs is None or bufs[0].shape != n:
+            bufs = self._imex_work = tuple(np.empty(n) for _ in range(5))
+        return bufs
+
+    def _move_rkc(self, h):
+        """The node move over ``h`` by RKC2 from the current positions and velocities
+        (computed on entry): the fewest stages whose stability interval covers
+        ``h lambda / safety``, ``lambda`` the mechanical plus contact rate of the last
+        limit estimate.  Leaves the geometry stale.  The recursion is
+        :func:`gels.rkc.rkc_step`'s, on the stacked arrays."""
+        if self.hold_nodes:
+            return
+        b = self._batch
+        s = stages_for(h * self._move_rate / self.safety)
+        self.n_sub = s
+        self.max_substeps_used = max(self.max_substeps_used, s)
+        mut1, mu, nu, mut, gt = rkc_coefficients(s)
+        r = b.node_positions
+        y0, f0, prev2, prev = self._rkc_buffers()
+        np.copyto(y0, r)
+        np.copyto(f0, b.node_velocity)
+        np.copyto(prev2, y0)
+        np.multiply(f0, mut1 * h, out=prev)
+        prev += y0
+        for j in range(2, s + 1):
+            b.set_positions(prev)
+            self._mechanics_state()
+            f = b.node_velocity
+            # Y_j into prev2 (it holds Y_{j-2}, read once here)
+            prev2 *= nu[j]
+            prev2 += (1.0 - mu[j] - nu[j]) * y0
+            prev2 += mu[j] * prev
+            prev2 += (mut[j] * h) * f
+            prev2 += (gt[j] * h) * f0
+            prev, prev2 = prev2, prev
+        b.set_positions(prev)
+
+    def _rkc_buffers(self):
+        bufs = self._rkc_work
+        n = self._batch.node_positions.shape
+        if bufs is None or bufs[0].shape != n:
+            bufs = self._rkc_work = tuple(np.empty(n) for _ in range(4))
+        return bufs
+
+    def _solution_step(self, dt=None):
         t = _time.perf_counter()
+        dt = self.dt if dt is None else dt
         cells = self.grid.u.size
         if (cells >= PARALLEL_MIN_CELLS) == (self._largest_gel() >= PARALLEL_MIN_ELEMENTS):
             # the grid wants the thread count the gels' block already set
-            self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+            self.grid.step(dt, step_index=self.step_count, time=self.time)
         else:
             with threads_for(cells, PARALLEL_MIN_CELLS):
-                self.grid.step(self.dt, step_index=self.step_count, time=self.time)
+                self.grid.step(dt, step_index=self.step_count, time=self.time)
         self.timers["solution"] += _time.perf_counter() - t
 
     def _explicit_heun(self):

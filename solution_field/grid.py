@@ -89,6 +89,7 @@ class SolutionGrid:
     # before it existed restores with none in progress
     _heun_start = None
     _heun_stages = None
+    _stage = None  # the stage of a two-stage step in progress (start_stages)
 
     def __init__(self, shape, h: float = 1.0, walls: Walls | Mapping[str, Any] | None = None,
                  reaction: str = "disproportionation", rate: float | None = None,
@@ -290,7 +291,57 @@ class SolutionGrid:
         self._heun_stages = None
         self._record(0.5 * self._heun_loss, 0.5 * self._heun_reaction)
 
+    def start_stages(self) -> None:
+        """Begin the two-stage explicit part of the IMEX step (docs/model.md, "Coupled
+        step"; :meth:`chemotaxis.world.World._chemistry_imex`): keep ``u_n``.
+
+        The caller runs stage 1 (:meth:`step` over ``gamma dt`` and its sources, giving
+        ``u_2``), calls :meth:`next_stage`, runs stage 2 from ``u_2`` (:meth:`step` over
+        ``dt`` and its sources, giving ``u_s``), then :meth:`finish_stages`.  Every stage
+        step stays within the explicit limit (``gamma < 1``).
+        """
+        if self._heun_start is None:
+            self._heun_start = np.empty(self.shape)
+            self._heun_loss = np.zeros(6)
+        if getattr(self, "_stage_first", None) is None:
+            self._stage_first = np.empty(self.shape)
+            self._stage_loss = np.zeros((2, 6))
+            self._stage_reaction = np.zeros(2)
+        np.copyto(self._heun_start, self._u)
+        self._stage_loss[:] = 0.0
+        self._stage_reaction[:] = 0.0
+        self._stage = 0
+
+    def next_stage(self) -> None:
+        """Stage 1 is complete: keep ``u_2``."""
+        if self._stage != 0:
+            raise RuntimeError("next_stage needs start_stages and one step before it")
+        np.copyto(self._stage_first, self._u)
+        self._stage = 1
+
+    def finish_stages(self, c1: float, c2: float) -> None:
+        """``u <- u_n + c1 (u_2 - u_n) + c2 (u_s - u_2)``; the step's wall loss and reaction
+        amount are the same combination of the stages' (``c1`` times stage 1's, ``c2``
+        times stage 2's), so the budget closes as each stage's does.  Cells that no stage
+        changes (occupied cells) keep their value exactly."""
+        if self._stage != 1:
+            raise RuntimeError("finish_stages needs next_stage and one step after it")
+        u, first, start = self._u, self._stage_first, self._heun_start
+        np.subtract(u, first, out=u)          # u_s - u_2
+        np.subtract(first, start, out=first)  # u_2 - u_n
+        u *= c2
+        first *= c1
+        u += first
+        u += start
+        self._stage = None
+        self._record(c1 * self._stage_loss[0] + c2 * self._stage_loss[1],
+                     c1 * self._stage_reaction[0] + c2 * self._stage_reaction[1])
+
     def _record(self, loss: np.ndarray, reaction_amount: float) -> None:
+        if self._stage is not None:  # a stage of the IMEX step
+            self._stage_loss[self._stage] += loss
+            self._stage_reaction[self._stage] += reaction_amount
+            return
         if self._heun_stages is not None:  # a stage of a Heun step
             self._heun_loss += loss
             self._heun_reaction += reaction_amount

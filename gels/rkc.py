@@ -1,0 +1,115 @@
+"""Second-order Runge-Kutta-Chebyshev (RKC2) coefficients for the node move.
+
+The node motion ``dr/dt = v(r)`` is an overdamped relaxation: the eigenvalues of its
+Jacobian are real and negative, up to ``-lambda_max`` (``gels.checks.mechanical_rates``,
+plus the contact springs).  Forward Euler is stable while ``h lambda_max <= 2``;
+the s-stage RKC2 method of Sommeijer, Shampine and Verwer (J. Comput. Appl. Math. 88,
+315, 1998) is second order for any s >= 2 and stable on the real interval
+``[-beta(s), 0]`` with ``beta(s) ~ 0.65 s^2``, so the cost of a step grows with the
+square root of the stiffness instead of linearly.
+
+With ``w0 = 1 + eps / s^2`` (damping ``eps = 2/13``), ``T_j`` the Chebyshev polynomials
+of the first kind, ``w1 = T_s'(w0) / T_s''(w0)``, ``b_j = T_j''(w0) / T_j'(w0)^2``
+(``b_0 = b_1 = b_2``) and ``a_j = 1 - b_j T_j(w0)``, one step from ``y0`` is
+
+    Y_0 = y0,   Y_1 = y0 + mu~_1 h F(y0)
+    Y_j = (1 - mu_j - nu_j) y0 + mu_j Y_{j-1} + nu_j Y_{j-2}
+          + mu~_j h F(Y_{j-1}) + gamma~_j h F(y0),          j = 2 .. s
+    y1 = Y_s
+
+with ``mu~_1 = b_1 w1``, ``mu_j = 2 b_j w0 / b_{j-1}``, ``nu_j = -b_j / b_{j-2}``,
+``mu~_j = 2 b_j w1 / b_{j-1}``, ``gamma~_j = -a_{j-1} mu~_j``.  Its stability
+polynomial is ``a_s + b_s T_s(w0 + w1 z)``, bounded by one on ``z in [-beta, 0]``,
+``beta = (1 + w0) / w1``.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from gel_errors import ParameterError
+
+DAMPING = 2.0 / 13.0
+MAX_STAGES = 200
+
+
+def _chebyshev(s, x):
+    """``T_j(x), T_j'(x), T_j''(x)`` for j = 0 .. s (arrays of length s + 1)."""
+    t = np.zeros(s + 1)
+    dt = np.zeros(s + 1)
+    ddt = np.zeros(s + 1)
+    t[0], t[1] = 1.0, x
+    dt[1] = 1.0
+    for j in range(2, s + 1):
+        t[j] = 2.0 * x * t[j - 1] - t[j - 2]
+        dt[j] = 2.0 * t[j - 1] + 2.0 * x * dt[j - 1] - dt[j - 2]
+        ddt[j] = 4.0 * dt[j - 1] + 2.0 * x * ddt[j - 1] - ddt[j - 2]
+    return t, dt, ddt
+
+
+@lru_cache(maxsize=None)
+def coefficients(s):
+    """``(mu~_1, mu, nu, mu~, gamma~)`` of the s-stage method; the arrays are indexed by
+    the stage j (entries 0 and 1 unused)."""
+    if int(s) != s or s < 2 or s > MAX_STAGES:
+        raise ParameterError("stages", s, f"an integer in 2 .. {MAX_STAGES}")
+    s = int(s)
+    w0 = 1.0 + DAMPING / s ** 2
+    t, dt, ddt = _chebyshev(s, w0)
+    w1 = dt[s] / ddt[s]
+    b = np.empty(s + 1)
+    b[2:] = ddt[2:] / dt[2:] ** 2
+    b[0] = b[1] = b[2]
+    a = 1.0 - b * t
+    mu = np.zeros(s + 1)
+    nu = np.zeros(s + 1)
+    mut = np.zeros(s + 1)
+    gt = np.zeros(s + 1)
+    for j in range(2, s + 1):
+        mu[j] = 2.0 * b[j] * w0 / b[j - 1]
+        nu[j] = -b[j] / b[j - 2]
+        mut[j] = 2.0 * b[j] * w1 / b[j - 1]
+        gt[j] = -a[j - 1] * mut[j]
+    return b[1] * w1, mu, nu, mut, gt
+
+
+@lru_cache(maxsize=None)
+def stability_bound(s):
+    """``beta(s)``: the method is stable for ``h lambda`` in ``[0, beta(s)]``."""
+    w0 = 1.0 + DAMPING / s ** 2
+    _, dt, ddt = _chebyshev(s, w0)
+    return (1.0 + w0) / (dt[s] / ddt[s])
+
+
+def stages_for(h_rate):
+    """The fewest stages (at least 2) whose stability bound covers ``h * lambda_max``."""
+    if not math.isfinite(h_rate) or h_rate < 0:
+        raise ParameterError("h * lambda_max", h_rate, "a finite number >= 0")
+    s = max(2, math.ceil(math.sqrt(h_rate / 0.65)) - 1)
+    while stability_bound(s) < h_rate:
+        s += 1
+        if s > MAX_STAGES:
+            raise ParameterError("h * lambda_max", h_rate,
+                                 f"at most {stability_bound(MAX_STAGES):.4g} (RKC2 with "
+                                 f"{MAX_STAGES} stages); use a smaller dt")
+    return s
+
+
+def rkc_step(y0, f0, h, s, evaluate):
+    """One RKC2 step of ``dy/dt = F(y)`` from ``y0`` with ``f0 = F(y0)``; ``evaluate(y)``
+    returns ``F(y)`` (it may return a buffer it reuses).  Returns ``y1`` (a new array).
+
+    The plain reference of the world's move (:meth:`chemotaxis.world.World._move_rkc`
+    runs the same recursion on the gels' stacked arrays)."""
+    mut1, mu, nu, mut, gt = coefficients(s)
+    prev2 = y0
+    prev = y0 + mut1 * h * f0
+    for j in range(2, s + 1):
+        f = evaluate(prev)
+        new = ((1.0 - mu[j] - nu[j]) * y0 + mu[j] * prev + nu[j] * prev2
+               + mut[j] * h * f + gt[j] * h * f0)
+        prev2, prev = prev, new
+    return prev
