@@ -62,6 +62,8 @@ from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChoos
 
 
 COUPLINGS = ("euler", "heun", "symmetric")
+#: simulated time between two limit estimates of the symmetric step (500 steps of 0.025)
+LIMIT_INTERVAL = 12.5
 #: ARS(2,2,2): gamma = 1 - 1/sqrt(2), delta = 1 - 1/(2 gamma)
 ARS_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 ARS_DELTA = 1.0 - 1.0 / (2.0 * ARS_GAMMA)
@@ -123,8 +125,8 @@ class World:
     hold_occupancy = False
 
     def __init__(self, gels, grid, contact=None, dt=0.02, mechanics_substeps="auto",
-                 safety=0.5, check_every=1, limit_every=500, adaptive_threads=True,
-                 coupling="heun"):
+                 safety=0.5, check_every=1, limit_every=None, adaptive_threads=True,
+                 coupling="symmetric"):
         if not gels:
             raise ParameterError("gels", gels, "at least one gel")
         require_batchable(gels)
@@ -148,6 +150,11 @@ class World:
         self.coupling = coupling
         self.safety = float(safety)
         self.check_every = int(check_every)
+        if limit_every is None:
+            # the symmetric step refreshes its limits on a clock: its RKC2 move takes its
+            # stage count from them, and a long dt would otherwise refresh them rarely
+            limit_every = (max(1, round(LIMIT_INTERVAL / self.dt)) if coupling == "symmetric"
+                           else 500)
         self.limit_every = int(limit_every)
         self.adaptive_threads = bool(adaptive_threads)
         self.slots = [GelSlot(g) for g in self.gels]

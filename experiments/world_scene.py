@@ -14,7 +14,7 @@ Scene layout (every key validated; unknown keys are refused)::
                      optional shape / stretch overriding [gel]
     [contact]        cutoff, stiffness (chemotaxis.contact.Contact)
     [light]          kind = "uniform" | "mask" | "stripe", ... (gels.light)
-    [run]            dt, coupling = "heun" | "euler" (chemotaxis.world.World), t_end,
+    [run]            dt, coupling = "symmetric" | "heun" | "euler" (chemotaxis.world.World), t_end,
                      record_every, snapshot_every, mechanics_substeps,
                      check_every, limit_every, frame_every (T0, optional: movie frames,
                      chemotaxis.frames)
@@ -193,9 +193,9 @@ def build_world(scene: dict, seed=0):
     require_keys(run, WORLD_RUN_KEYS, "run")
     check_interval(run, "frame_every")
     world = World(gels, grid, contact, dt=run.get("dt", 0.02),
-                  coupling=run.get("coupling", "heun"),
+                  coupling=run.get("coupling", "symmetric"),
                   mechanics_substeps=run.get("mechanics_substeps", "auto"),
-                  check_every=run.get("check_every", 1), limit_every=run.get("limit_every", 500))
+                  check_every=run.get("check_every", 1), limit_every=run.get("limit_every"))
     if contact is not None:
         check_apart(world, entries)
     return world, run
