@@ -1,4 +1,5 @@
-"""Purely repulsive short-range contact between gels and with the box walls (docs/model.md, "Contact").
+"""Short-range contact between gels and with the box walls (docs/model.md, "Contact"):
+repulsive, with an optional adhesive well between gels (a sensitivity, off by default).
 
 What this module holds
 ----------------------
@@ -120,6 +121,8 @@ DEFAULT_STIFFNESS = 0.015
 CELL_FACTOR = 0.5
 #: k_eff / k: bound on the largest contact Hessian eigenvalue per unit stiffness.
 K_EFF_FACTOR = 4.5
+#: the deepest adhesive well allowed (five times the repulsive core's k r_c^2 / 2 at the defaults)
+MAX_ADHESION_DEPTH = 0.01
 
 
 # --------------------------------------------------------------------------------------
@@ -160,17 +163,42 @@ def _contact_with_triangle(px, py, pz, pos, t0, t1, t2):
     return 0.0, 0.0, 0.0, 0.0, wa, wb, wc
 
 
+@njit(cache=True, inline="always")
+def pair_force(s, cutoff, stiffness, depth, width):
+    """Force along ``n`` (positive: apart) and energy of a point at distance ``s`` from the
+    other gel's surface: the repulsive core ``k/2 (r_c - s)^2`` for ``s < r_c`` and, when
+    ``depth > 0``, the adhesive well ``-depth (1 - x^2)^2``, ``x = (s - r_c) / width``, for
+    ``r_c <= s < r_c + width`` (``-depth`` inside the core): continuous with a continuous
+    force, the largest pull ``1.54 depth / width`` at ``x = 1/sqrt(3)``, none beyond.
+
+    Equation: docs/model.md, "Contact".
+    """
+    if s < cutoff:
+        gap = cutoff - s
+        return stiffness * gap, 0.5 * stiffness * gap * gap - depth
+    x = (s - cutoff) / width
+    if depth == 0.0 or x >= 1.0:
+        return 0.0, 0.0
+    one = 1.0 - x * x
+    return -4.0 * depth * x * one / width, -depth * one * one
+
+
 @njit(cache=True)
 def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutoff, stiffness,
-                            force_a, force_b, pair_stats):
-    """Repel the points of gel A from the surface of gel B; add forces into both gels.
+                            depth, width, force_a, force_b, pair_stats):
+    """Repel the points of gel A from the surface of gel B (and, with ``depth > 0``,
+    pull those within ``cutoff + width`` towards it, :func:`pair_force`); add forces into
+    both gels.
 
     pos_a (na, 3), points (np,) node indices into pos_a, pos_b (nb, 3), tris_b (nt, 3)
     int64, box_b (6,) B's bounding box (lo, hi), tri_box_b (nt, 6) the triangles' boxes
     (:func:`triangle_boxes`), force_a (na, 3) and force_b (nb, 3) accumulate.  ``pair_stats`` (2,) float64
-    gets ``+= (active pairs, energy)``.  Energy ``k/2 (r_c - s)^2`` per point within
-    r_c of B's surface (module docstring; docs/model.md, "Contact").  Serial scatter.
+    gets ``+= (active pairs, energy)``: the pairs within r_c of B's surface, the energy of
+    :func:`pair_force` (module docstring; docs/model.md, "Contact").  Serial scatter.
     """
+    reach = cutoff + width if depth > 0.0 else cutoff
+    cutoff_core = cutoff
+    cutoff = reach  # the search below reaches as far as any force
     n_tri = tris_b.shape[0]
     n_pts = points.shape[0]
     if n_tri == 0 or n_pts == 0:
@@ -310,10 +338,10 @@ def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cuto
                 bwc = wc
         if best_t < 0:
             continue
-        gap = cutoff - best_s
-        f = stiffness * gap
-        energy += 0.5 * stiffness * gap * gap
-        n_pairs += 1
+        f, e = pair_force(best_s, cutoff_core, stiffness, depth, width)
+        energy += e
+        if best_s < cutoff_core:
+            n_pairs += 1
         fx = f * bnx
         fy = f * bny
         fz = f * bnz
@@ -392,13 +420,21 @@ class Contact:
     stiffness : k of U = k/2 (r_c - s)^2 (kT/v0 per L0^2), > 0; default 0.015.
     walls : repel from the four side walls.
     ceiling : also repel from the ceiling z = Lz.
+    adhesion_depth : depth of the adhesive well between gels (kT/v0 L0^3 per surface node),
+        in [0, 0.01]; default 0, purely repulsive (a sensitivity, docs/model.md "Contact").
+    adhesion_range : its width beyond the cutoff (L0), in (0, 5]; default 1.
 
     After :meth:`forces`, ``last_gel_pairs``, ``last_wall_contacts`` and ``last_energy``
     hold the counts and the contact energy of that call.
     """
 
+    #: a contact pickled before the adhesive well existed has none
+    adhesion_depth = 0.0
+    adhesion_range = 1.0
+
     def __init__(self, box, cutoff: float = DEFAULT_CUTOFF, stiffness: float = DEFAULT_STIFFNESS,
-                 walls: bool = True, ceiling: bool = False):
+                 walls: bool = True, ceiling: bool = False, adhesion_depth: float = 0.0,
+                 adhesion_range: float = 1.0):
         self.box = check_box(box)
         self.cutoff = _positive("cutoff", cutoff)
         if self.cutoff > 0.5 * min(self.box[0], self.box[1]):
@@ -406,6 +442,18 @@ class Contact:
                                  f"0 < cutoff <= half the smaller side of the box "
                                  f"({0.5 * min(self.box[0], self.box[1]):g})")
         self.stiffness = _positive("stiffness", stiffness)
+        try:
+            depth = math.nan if isinstance(adhesion_depth, bool) else float(adhesion_depth)
+        except (TypeError, ValueError):
+            depth = math.nan
+        if not 0.0 <= depth <= MAX_ADHESION_DEPTH:
+            raise ParameterError("adhesion_depth", adhesion_depth,
+                                 f"0 <= adhesion_depth <= {MAX_ADHESION_DEPTH:g} (0: no adhesion)")
+        self.adhesion_depth = depth
+        self.adhesion_range = _positive("adhesion_range", adhesion_range,
+                                        "0 < adhesion_range <= 5 (L0)")
+        if self.adhesion_range > 5.0:
+            raise ParameterError("adhesion_range", adhesion_range, "0 < adhesion_range <= 5 (L0)")
         for name, flag in (("walls", walls), ("ceiling", ceiling)):
             if not isinstance(flag, (bool, np.bool_)):
                 raise ParameterError(name, flag, "True or False")
@@ -422,8 +470,10 @@ class Contact:
     # -- stability ---------------------------------------------------------
     @property
     def effective_stiffness(self) -> float:
-        """k_eff = 4.5 k, a bound on the largest contact Hessian eigenvalue (module docstring)."""
-        return K_EFF_FACTOR * self.stiffness
+        """k_eff = 4.5 (k + 4 depth / width^2), a bound on the largest contact Hessian
+        eigenvalue (module docstring; the well's curvature is at most 4 depth / width^2)."""
+        return K_EFF_FACTOR * (self.stiffness + 4.0 * self.adhesion_depth
+                               / self.adhesion_range ** 2)
 
     def rate(self, max_mobility: float) -> float:
         """``M_max k_eff`` (1/time): add it to the gel's own rate for the joint step limit."""
@@ -450,7 +500,7 @@ class Contact:
         n_gel, close_work = contact_forces(
             positions, node_start, triangles, triangle_start, surface, surface_start,
             float(self.cutoff), float(self.stiffness), self.walls, self.ceiling, self._lo,
-            self._hi, out, stats)
+            self._hi, out, stats, self.adhesion_depth, self.adhesion_range)
         if node_start.shape[0] - 1 < 2 and not (self.walls or self.ceiling):
             self.last_gel_pairs = self.last_wall_contacts = self.last_close_work = 0
             self.last_energy = 0.0
@@ -465,7 +515,7 @@ class Contact:
 @njit(cache=True)
 def contact_forces(positions, node_start, triangles, triangle_start, surface,
                            surface_start, cutoff, stiffness, walls, ceiling, lo, hi, out,
-                           stats):
+                           stats, depth=0.0, width=1.0):
     """The contact forces of docs/model.md ("Contact") on stacked arrays.
 
     The layout of :meth:`Contact.forces`.  Gel pairs whose bounding boxes (grown by the
@@ -478,7 +528,7 @@ def contact_forces(positions, node_start, triangles, triangle_start, surface,
     out[...] = 0.0
     stats[0] = 0.0
     stats[1] = 0.0
-    rc = cutoff
+    rc = cutoff + width if depth > 0.0 else cutoff  # the broad phase's reach
     boxes = np.empty((n_gels, 6))
     for g in range(n_gels):
         bounding_box(positions[node_start[g]:node_start[g + 1]], boxes[g])
@@ -507,12 +557,13 @@ def contact_forces(positions, node_start, triangles, triangle_start, surface,
             oa = out[node_start[a]:node_start[a + 1]]
             ob = out[node_start[b]:node_start[b + 1]]
             _points_against_surface(pa, sa, pb, tb, boxes[b],
-                                    tri_boxes[triangle_start[b]:triangle_start[b + 1]], rc,
-                                    stiffness, oa, ob, stats)
+                                    tri_boxes[triangle_start[b]:triangle_start[b + 1]], cutoff,
+                                    stiffness, depth, width, oa, ob, stats)
             _points_against_surface(pb, sb, pa, ta, boxes[a],
-                                    tri_boxes[triangle_start[a]:triangle_start[a + 1]], rc,
-                                    stiffness, ob, oa, stats)
+                                    tri_boxes[triangle_start[a]:triangle_start[a + 1]], cutoff,
+                                    stiffness, depth, width, ob, oa, stats)
     n_gel = int(stats[0])
+    rc = cutoff  # the walls only repel
     if walls or ceiling:
         lx = hi[0]
         ly = hi[1]

@@ -68,8 +68,9 @@ def point_triangle_contacts(points, node_positions, triangles):
 
 
 def reference_forces(gel_positions, gel_triangles, gel_surface_nodes, box, cutoff, stiffness,
-                     walls=True, ceiling=False):
-    """Contact forces per gel, number of active contacts, and energy (brute force)."""
+                     walls=True, ceiling=False, depth=0.0, width=1.0):
+    """Contact forces per gel, number of active contacts, and energy (brute force); with
+    ``depth > 0`` the adhesive well of :func:`chemotaxis.contact.pair_force` between gels."""
     forces = [np.zeros_like(p) for p in gel_positions]
     n_active = 0
     energy = 0.0
@@ -81,15 +82,20 @@ def reference_forces(gel_positions, gel_triangles, gel_surface_nodes, box, cutof
             best = np.argmin(s, axis=1)
             rows = np.arange(nodes_a.size)
             sb = s[rows, best]
-            act = sb < cutoff
+            reach = cutoff + width if depth > 0 else cutoff
+            act = sb < reach
+            core = sb[act] < cutoff
             gap = cutoff - sb[act]
-            f = stiffness * gap[:, None] * direction[rows, best][act]
+            x = np.clip((sb[act] - cutoff) / width, 0.0, 1.0)
+            magnitude = np.where(core, stiffness * gap, -4.0 * depth * x * (1 - x * x) / width)
+            f = magnitude[:, None] * direction[rows, best][act]
             np.add.at(forces[a], nodes_a[act], f)
             wt = w[rows, best][act]
             for j in range(3):
                 np.add.at(forces[b], tris_b[best[act], j], -wt[:, j, None] * f)
-            n_active += int(act.sum())
-            energy += float((0.5 * stiffness * gap**2).sum())
+            n_active += int(core.sum())
+            energy += float(np.where(core, 0.5 * stiffness * gap**2 - depth,
+                                     -depth * (1 - x * x) ** 2).sum())
     hi = np.asarray(box, dtype=np.float64)
     for g, (pos, nodes) in enumerate(zip(gel_positions, gel_surface_nodes)):
         p = pos[nodes]

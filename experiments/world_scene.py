@@ -186,7 +186,8 @@ def build_world(scene: dict, seed=0):
     if len(gels) > 1:
         from chemotaxis.contact import Contact
         ctable = dict(scene.get("contact", {}))
-        require_keys(ctable, {"cutoff", "stiffness"}, "contact")
+        require_keys(ctable, {"cutoff", "stiffness", "adhesion_depth", "adhesion_range"},
+                     "contact")
         contact = Contact(box=tuple(np.array(shape) * h), **ctable)
 
     run = dict(scene.get("run", {}))

@@ -91,8 +91,8 @@ def test_contact_pushes_each_node_away_from_the_other_surface_and_vanishes_beyon
         force_a = np.zeros_like(pa)
         force_b = np.zeros_like(pb)
         stats = np.zeros(2)
-        _points_against_surface(pa, SURF, pb, TRIS, _box(pb), _tri_boxes(pb), rc, k, force_a,
-                                force_b, stats)
+        _points_against_surface(pa, SURF, pb, TRIS, _box(pb), _tri_boxes(pb), rc, k, 0.0, 1.0,
+                                force_a, force_b, stats)
         assert stats[0] > 0
         s, direction, _ = point_triangle_contacts(pa[SURF], pb, TRIS)
         best = s.min(axis=1)
@@ -295,3 +295,76 @@ def test_bad_contact_call_arguments_raise_parameter_error():
         contact.dt_limit(0.0)
     assert err.value.name == "max_mobility"
 
+
+
+# -- the adhesive well (a sensitivity, issue 26) ---------------------------------------------
+
+ADHESION = dict(adhesion_depth=2e-3, adhesion_range=0.8)
+
+
+def test_adhesive_kernel_matches_the_brute_force_reference():
+    box = (12.0, 12.0, 8.0)
+    for seed in range(4):
+        positions = _close_scene(seed)
+        contact = Contact(box, cutoff=0.5, stiffness=0.015, ceiling=True, **ADHESION)
+        out, n = _forces(contact, positions)
+        ref, n_ref, e_ref = reference_forces(positions, [TRIS] * 4, [SURF] * 4, box, 0.5, 0.015,
+                                             True, True, 2e-3, 0.8)
+        assert n == n_ref
+        assert contact.last_energy == pytest.approx(e_ref, rel=1e-12)
+        for a, b in zip(out, ref):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_adhesion_pulls_gels_together_beyond_the_cutoff_and_conserves_momentum():
+    pa = _gel_positions((1.0, 1.0, 0))
+    for gap in (0.7, 0.9, 1.2):  # beyond r_c = 0.5, within r_c + 0.8
+        pb = _gel_positions((1.0 + WIDTH + gap, 1.0, 0))
+        out, n = _forces(Contact((20.0, 20.0, 8.0), walls=False, **ADHESION), [pa, pb])
+        assert n == 0  # no core contact
+        assert out[0].sum(axis=0)[0] > 0 > out[1].sum(axis=0)[0]  # A pulled towards B
+        total = out[0].sum(axis=0) + out[1].sum(axis=0)
+        assert np.abs(total).max() < 1e-15 * 100
+    pb = _gel_positions((1.0 + WIDTH + 1.3 + 1e-9, 1.0, 0))  # beyond the well
+    out, _ = _forces(Contact((20.0, 20.0, 8.0), walls=False, **ADHESION), [pa, pb])
+    assert all((o == 0).all() for o in out)
+
+
+def test_adhesive_force_is_minus_the_gradient_of_the_energy():
+    positions = _close_scene(5, noise=0.1)
+    contact = Contact((12.0, 12.0, 8.0), **ADHESION)
+    out, _ = _forces(contact, positions)
+    rng = np.random.default_rng(1)
+    h = 1e-6
+    moved = [(g, n) for g in range(4) for n in np.flatnonzero(np.abs(out[g]).max(axis=1) > 0)]
+    for pick in rng.choice(len(moved), size=30, replace=False):
+        g, n = moved[pick]
+        for axis in range(3):
+            energies = []
+            for sign in (1.0, -1.0):
+                trial = [p.copy() for p in positions]
+                trial[g][n, axis] += sign * h
+                _forces(contact, trial)
+                energies.append(contact.last_energy)
+            # the well's curvature is at most 4 depth / width^2 = 0.0125 < k: the same bound
+            assert -(energies[0] - energies[1]) / (2 * h) == pytest.approx(out[g][n, axis],
+                                                                          abs=5e-8)
+
+
+def test_no_adhesion_gives_the_repulsive_forces_to_the_bit():
+    positions = _close_scene(2)
+    plain, _ = _forces(Contact((12.0, 12.0, 8.0)), positions)
+    zero, _ = _forces(Contact((12.0, 12.0, 8.0), adhesion_depth=0.0, adhesion_range=3.0),
+                      positions)
+    for a, b in zip(plain, zero):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"adhesion_depth": -1e-4}, "adhesion_depth"), ({"adhesion_depth": 0.5}, "adhesion_depth"),
+    ({"adhesion_depth": "deep"}, "adhesion_depth"), ({"adhesion_range": 0.0}, "adhesion_range"),
+    ({"adhesion_range": 6.0}, "adhesion_range")])
+def test_bad_adhesion_parameters_name_the_parameter(kwargs, name):
+    from gel_errors import ParameterError
+    with pytest.raises(ParameterError, match=name):
+        Contact((12.0, 12.0, 8.0), **kwargs)

@@ -47,7 +47,8 @@ def test_observed_order_of_the_coupling(coupling, order):
 def _small_world(coupling):
     _, scene, _ = load_scene("gel-in-solution", ["box.size=[16.0,16.0,10.0]", "gel.shape=[4,4,4]",
                                                  "gels=[{position=[8.0,8.0]}]",
-                                                 f'run.coupling="{coupling}"'])
+                                                 f'run.coupling="{coupling}"',
+                                                 "run.dt=0.025"])
     return build_world(scene, seed=1)[0]
 
 
