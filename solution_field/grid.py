@@ -371,7 +371,8 @@ class SolutionGrid:
             return -math.inf
         first = (1.0 + DT_LIMIT_SLACK) / dt
         flag = first - 6.0 * self._inv_h2 - 1e-9 * first
-        return -(flag * flag) if flag >= 0.0 else math.nan
+        # with -k u^2 the limit breaks where |u| > flag / k, i.e. R(u) <= -flag^2 / k
+        return -(flag * flag) / self.reaction.rate if flag >= 0.0 else math.nan
 
     def _step_explicit(self, dt: float, step_index, time) -> None:
         u, u_new = self._u, self._u_next

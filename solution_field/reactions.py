@@ -4,13 +4,13 @@ Holds the names, their kernel codes, the validation of the rate, and the lineari
 stiffness each reaction adds to the explicit time-step limit.  Knows nothing about gels or
 about the grid's arrays.
 
-======================  ===========  ==================================================
-name                    R(u)         stiffness ``|dR/du|`` used in the explicit limit
-======================  ===========  ==================================================
-``disproportionation``  ``-u^2``     ``2 max|u|`` (the default)
-``none``                ``0``        ``0``
-``linear_decay``        ``-k u``     ``k`` (``rate = k >= 0``, required)
-======================  ===========  ==================================================
+======================  ============  =========================================================
+name                    R(u)          stiffness ``|dR/du|`` used in the explicit limit
+======================  ============  =========================================================
+``disproportionation``  ``-k u^2``    ``2 k max|u|`` (the default; ``rate = k``, default 1)
+``none``                ``0``         ``0``
+``linear_decay``        ``-k u``      ``k`` (``rate = k >= 0``, required)
+======================  ============  =========================================================
 """
 
 from __future__ import annotations
@@ -24,10 +24,15 @@ REACTION_CODES = {"none": 0, "disproportionation": 1, "linear_decay": 2}
 
 REACTIONS = tuple(REACTION_CODES)
 
+#: the largest loss coefficient k of -k u^2 a scene may ask for
+MAX_DISPROPORTIONATION_RATE = 100.0
+
 
 @dataclass(frozen=True)
 class Reaction:
-    """A validated reaction: ``name`` in :data:`REACTIONS` and its ``rate`` (0 unless linear decay)."""
+    """A validated reaction: ``name`` in :data:`REACTIONS` and its ``rate``: ``k`` of
+    ``-k u`` (linear decay, required) or of ``-k u^2`` (disproportionation, default 1: the
+    solution's loss, a sensitivity parameter, docs/model.md "Solution"); 0 for none."""
 
     name: str = "disproportionation"
     rate: float | None = None
@@ -43,11 +48,20 @@ class Reaction:
             k = require_finite("rate", self.rate)
             if k < 0.0:
                 raise ParameterError("rate", self.rate, "k >= 0 for 'linear_decay'")
+        elif name == "disproportionation":
+            if self.rate is None:
+                k = 1.0
+            else:
+                k = require_finite("rate", self.rate)
+                if not 0.0 < k <= MAX_DISPROPORTIONATION_RATE:
+                    raise ParameterError("rate", self.rate,
+                                         f"0 < k <= {MAX_DISPROPORTIONATION_RATE:g} for "
+                                         "'disproportionation' (-k u^2; default 1)")
         else:
             if self.rate is not None:
                 raise ParameterError("rate", self.rate,
                                      f"None for reaction {name!r} (a rate applies only to "
-                                     "'linear_decay')")
+                                     "'linear_decay' and 'disproportionation')")
             k = 0.0
         object.__setattr__(self, "rate", k)
 
@@ -58,7 +72,7 @@ class Reaction:
     def stiffness(self, u_absmax: float) -> float:
         """Largest ``|dR/du|`` over states with ``|u| <= u_absmax``."""
         if self.name == "disproportionation":
-            return 2.0 * float(u_absmax)
+            return 2.0 * float(self.rate) * float(u_absmax)
         if self.name == "linear_decay":
             return float(self.rate)
         return 0.0

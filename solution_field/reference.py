@@ -54,9 +54,9 @@ def masked_laplacian_reference(u, active, inv_h2, wall_a, wall_b):
 
 
 def reaction_rate_reference(u, reaction_code, rate):
-    """``R(u)`` for codes 0 (none), 1 (``-u^2``), 2 (``-rate u``)."""
+    """``R(u)`` for codes 0 (none), 1 (``-rate u^2``), 2 (``-rate u``)."""
     if reaction_code == 1:
-        return -u * u
+        return -rate * u * u
     if reaction_code == 2:
         return -rate * u
     return np.zeros_like(u)
@@ -85,10 +85,11 @@ def wall_loss_reference(u, active, h, dt, wall_a, wall_b):
 
 
 def react_exact_reference(u, active, dt, reaction_code, rate):
-    """``(u_new, sum (u_new - u), min (1 + dt u))`` of the exact reaction step on active cells."""
+    """``(u_new, sum (u_new - u), min (1 + rate dt u))`` of the exact reaction step on active
+    cells (disproportionation ``-rate u^2``)."""
     act = np.asarray(active).astype(bool)
     if reaction_code == 1:
-        den = 1.0 + dt * u
+        den = 1.0 + rate * dt * u
         safe = act & (den > 0.0)
         u_new = np.where(safe, u / np.where(safe, den, 1.0), u)
         dmin = min(1.0, float(den[act].min())) if act.any() else 1.0

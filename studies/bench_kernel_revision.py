@@ -108,7 +108,7 @@ def compare(old, shape, block, threads, rounds=11, min_time=0.1):
         partial = np.empty(shape[0])
 
         def run():
-            outs[key] = (module.explicit_step(u, active, 1.0, 0.1, a, b, 1, 0.0, -0.25, u_new,
+            outs[key] = (module.explicit_step(u, active, 1.0, 0.1, a, b, 1, 1.0, -0.25, u_new,
                                               partial), u_new, partial)
         return run
 

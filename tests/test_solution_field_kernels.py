@@ -40,7 +40,7 @@ def test_masked_laplacian_kernel_matches_reference(seed):
     assert np.all(out[active == 0] == 0.0)
 
 
-@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 0.0), (2, 0.37)])
+@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 1.0), (1, 0.3), (2, 0.37)])
 def test_explicit_step_kernel_matches_reference(reaction_code, rate):
     u, active, wall_a, wall_b = _random_case(10 + reaction_code)
     inv_h2, dt = 1.0 / 0.8 ** 2, 0.01
@@ -71,7 +71,7 @@ def test_wall_loss_kernel_matches_reference(seed):
     assert np.all(loss[(wall_a == 1.0) & (wall_b == 0.0)] == 0.0)
 
 
-@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 0.0), (2, 1.3)])
+@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 1.0), (1, 0.3), (2, 1.3)])
 def test_exact_reaction_kernel_matches_reference(reaction_code, rate):
     u, active, _, _ = _random_case(20 + reaction_code)
     dt = 0.9  # large enough that some negative cells have 1 + dt u <= 0 (guarded)
@@ -112,7 +112,7 @@ def test_explicit_step_is_independent_of_thread_count(shape):
         numba.set_num_threads(n_threads)
         u_new = np.empty_like(u)
         pr = np.empty(shape[0])
-        over = kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 0.0, -0.25,
+        over = kernels.explicit_step(u, active, 1.0, 0.1, wall_a, wall_b, 1, 1.0, -0.25,
                                      u_new, pr)
         results.append((u_new, pr.copy(), over))
     numba.set_num_threads(n_max)
@@ -196,7 +196,7 @@ def _lane_order_sums(u, active, reaction_code, rate):
 
 @pytest.mark.parametrize("shape", [(7, 8, 37), (6, 5, 3), (5, 9, 16), (5, 6, 70), (6, 12, 9)])
 @pytest.mark.parametrize("walls", ["default", "mixed", "general"])
-@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 0.0), (2, 0.37)])
+@pytest.mark.parametrize("reaction_code,rate", [(0, 0.0), (1, 1.0), (1, 0.3), (2, 0.37)])
 def test_explicit_step_is_the_reference_to_the_last_bit(shape, walls, reaction_code, rate):
     # Grids of solution with three occupied cells, so that rows with a full
     # neighbourhood (the plain-difference path over the whole row, floor and ceiling cells

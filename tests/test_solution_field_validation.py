@@ -31,7 +31,10 @@ SHAPE = (16, 16, 16)
     ({"reaction": "linear_decay"}, "rate"),
     ({"reaction": "linear_decay", "rate": -1.0}, "rate"),
     ({"reaction": "linear_decay", "rate": float("nan")}, "rate"),
-    ({"reaction": "disproportionation", "rate": 2.0}, "rate"),
+    ({"reaction": "disproportionation", "rate": 0.0}, "rate"),
+    ({"reaction": "disproportionation", "rate": -0.3}, "rate"),
+    ({"reaction": "disproportionation", "rate": 101.0}, "rate"),
+    ({"reaction": "none", "rate": 2.0}, "rate"),
     ({"method": "implicit"}, "method"),
     ({"method": "spectral", "walls": {"x-": ("fixed", 1.0)}}, "walls"),
     ({"u0": np.zeros((4, 4, 4))}, "u"),
@@ -78,6 +81,7 @@ def test_wall_kinds_accept_aliases_and_default_is_the_reviews_setting():
     ("none", None, 1.0, 1.0 / 6.0),                       # h^2/6
     ("linear_decay", 50.0, 1.0, 2.0 / (12.0 + 50.0)),     # 2/(12/h^2 + k)
     ("disproportionation", None, 100.0, 2.0 / (12.0 + 200.0)),  # 2/(12/h^2 + 2 max u)
+    ("disproportionation", 0.3, 100.0, 2.0 / (12.0 + 60.0)),  # 2/(12/h^2 + 2 k max u)
 ])
 def test_dt_above_explicit_limit_raises_stability_error_naming_the_limit(reaction, rate, u0,
                                                                            limit):

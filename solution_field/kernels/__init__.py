@@ -16,7 +16,7 @@ not react: their values are left untouched.
 Array conventions: ``u`` float64 C-contiguous ``(nx, ny, nz)``; ``active`` uint8 of the
 same shape (1 = solution cell, 0 = occupied by a gel); ``wall_a``, ``wall_b`` float64
 ``(6,)`` in the face order of :data:`solution_field.walls.FACES`; reaction code 0 none,
-1 disproportionation ``-u^2``, 2 linear decay ``-rate u``.
+1 disproportionation ``-rate u^2``, 2 linear decay ``-rate u``.
 
 Parallel loops run over ``i`` (x slabs, or fixed chunks of them); every iteration writes
 only its own cells and its own entries of the ``partial_*`` arrays of length ``nx`` (no

@@ -12,16 +12,17 @@ from numba import njit, prange
 def react_exact(u, active, dt, reaction_code, rate, u_new, partial_change, partial_min_denominator):
     """Exact reaction over ``dt`` on active cells (the split step of the spectral method).
 
-    ``none``: ``u``; disproportionation: ``u / (1 + dt u)``; linear decay:
-    ``u exp(-rate dt)``.  Occupied cells are copied.  Per x slab ``i``:
+    ``none``: ``u``; disproportionation (``-rate u^2``): ``u / (1 + rate dt u)``; linear
+    decay: ``u exp(-rate dt)``.  Occupied cells are copied.  Per x slab ``i``:
     ``partial_change[i] = sum (u_new - u)`` over active cells, and
-    ``partial_min_denominator[i] = min (1 + dt u)`` (disproportionation only, else 1);
+    ``partial_min_denominator[i] = min (1 + rate dt u)`` (disproportionation only, else 1);
     a value ``<= 0`` means ``u`` would blow up within ``dt`` and that cell is left as is.
 
     Equation: docs/model.md, "Solution".
     """
     nx, ny, nz = u.shape
     decay = math.exp(-rate * dt)
+    kdt = dt * rate  # disproportionation: dt itself for rate 1
     for i in prange(nx):
         c_sum = 0.0
         dmin = 1.0
@@ -31,7 +32,7 @@ def react_exact(u, active, dt, reaction_code, rate, u_new, partial_change, parti
                 un = uc
                 if active[i, j, k] != 0:
                     if reaction_code == 1:
-                        den = 1.0 + dt * uc
+                        den = 1.0 + kdt * uc
                         if den < dmin:
                             dmin = den
                         if den > 0.0:

@@ -94,8 +94,8 @@ def _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4, a5,
         d1p = u_flat[c1 + one] - uc1
         s1 += (a5 * uc1 + b5) if k == nz - 1 else d1p
         if square:
-            r0 = (-uc0) * uc0
-            r1 = (-uc1) * uc1
+            r0 = (-uc0 * rate) * uc0  # rate 1: the same product as (-uc0) * uc0
+            r1 = (-uc1 * rate) * uc1
         else:
             r0 = _reaction_rate(uc0, reaction_code, rate)
             r1 = _reaction_rate(uc1, reaction_code, rate)

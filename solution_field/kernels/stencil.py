@@ -41,12 +41,12 @@ def _stencil_sum(u, active, i, j, k, nx, ny, nz, uc, wall_a, wall_b):
 
 @njit(cache=True, inline="always")
 def _reaction_rate(uc, reaction_code, rate):
-    """``R(u)``: 0, ``-u^2`` or ``-rate u`` for codes 0, 1, 2.
+    """``R(u)``: 0, ``-rate u^2`` or ``-rate u`` for codes 0, 1, 2.
 
-    Written with selects, ``(-u) u`` or ``(-rate) u`` (the same products as ``-u * u`` and
-    ``-rate * u``), so that a loop over cells keeps no branch on the code.
+    Written with selects, ``(-u rate) u`` or ``(-rate) u`` (for code 1 with rate 1 the same
+    product as ``-u * u``), so that a loop over cells keeps no branch on the code.
     """
-    p = -uc if reaction_code == 1 else -rate
+    p = -uc * rate if reaction_code == 1 else -rate
     return p * uc if (reaction_code == 1 or reaction_code == 2) else 0.0
 
 
