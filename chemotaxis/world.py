@@ -3,7 +3,11 @@
 :class:`World` holds the gels, the solution grid (every world has one; a lone gel in a
 fixed bath runs with :class:`gels.stepping.SingleGelStepper`), the contact model
 (optional: one gel needs none) and the light, owns the clock and advances everything
-together.  One step of length dt (README, "Design"; the equations in docs/model.md):
+together.  The default step (``coupling="symmetric"``) is the palindrome
+``M(dt/2) C(dt) M(dt/2)`` of :meth:`World._step_symmetric`: the node move by RKC2 in two
+halves around the occupancy update and the chemistry by the IMEX scheme ARS(2,2,2),
+second order with moving gels (docs/model.md, "Coupled step").  The earlier steps
+(``"heun"``, ``"euler"``) run, in one step of length dt:
 
 1. mechanics state of every gel at ``r_n``: contact forces, then one fused pass
    (geometry, pressure, node velocities with the floor constraint);
@@ -496,19 +500,21 @@ class World:
         self.time = self.step_count * self.dt
 
     def _step_symmetric(self, before, parts_before):
-        """The symmetric composition ``R(dt/2) M(dt/2) X(dt) M(dt/2) R(dt/2)``
-        (docs/model.md, "Coupled step"): the reaction R by ROS2, the node move M by RKC2
-        (:func:`gels.rkc.rkc_step`) and the explicit part X by Heun, each second order, in
-        a palindrome, so the step is second order; the hand-over runs at the mid-point,
-        between the two halves of the move, where X then finds the labels of its geometry.
+        """The symmetric composition ``M(dt/2) C(dt) M(dt/2)`` (docs/model.md, "Coupled
+        step"): the node move M by RKC2 (:func:`gels.rkc.rkc_step`) and the chemistry C at
+        the frozen geometry of the mid-point by ARS(2,2,2) (:meth:`_chemistry_imex`), each
+        second order, in a palindrome, so the step is second order; the hand-over runs at
+        the mid-point, between the two halves of the move, where C then finds the labels of
+        its geometry.
 
-        On entry the geometry of the current nodes is computed (the last step's end or the
-        start of :meth:`_step`); on exit too, for the next step's checks, while the node
-        velocities there are stale (the next step's first reaction changes W, and the
-        velocities are computed after it)."""
+        On entry and on exit the mechanics state (geometry and node velocities) of the
+        current nodes and W is computed: the next step's first half starts from it."""
         _t = _time
-        batch = self._batch
         half = 0.5 * self.dt
+        timers = self.timers
+        # the parts add their own times (mechanics state: gels and contact; exchange;
+        # solution); "gels" gets the rest of the step, the occupancy goes to "exchange"
+        own_before = timers["gels"] + timers["contact"] + parts_before
         t0 = _t.perf_counter()
         self._move_rkc(half)
         self._mechanics_state()
@@ -522,9 +528,9 @@ class World:
         self._mechanics_state()
         self._state_current = True
         t3 = _t.perf_counter()
-        timers = self.timers
-        timers["gels"] += (t3 - t0) - (t2 - t1) - (timers["exchange"] + timers["solution"]
-                                                   - parts_before)
+        own = (timers["gels"] + timers["contact"] + timers["exchange"] + timers["solution"]
+               - own_before)
+        timers["gels"] += (t3 - t0) - (t2 - t1) - own
         timers["exchange"] += t2 - t1
         self._account(before, reaction_gels)
         self.step_count += 1
