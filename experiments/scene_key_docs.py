@@ -40,7 +40,9 @@ KEYS = {
         "h": ("L0", "> 0; default 1", "the grid spacing of the solution"),
         "reaction": ("", "'disproportionation' (-u^2, default), 'linear_decay' (-rate u), 'none'",
                      "the reaction of u in the solution"),
-        "rate": ("1/T0", ">= 0; required with 'linear_decay'", "the decay rate of the linear reaction"),
+        "rate": ("1/T0", ">= 0, required with 'linear_decay'; 0 < k <= 100, default 1, with "
+                 "'disproportionation'", "k of -k u (linear decay) or of the loss -k u^2 (a "
+                 "sensitivity parameter)"),
         "walls": ("", "a table per face (x-, x+, y-, y+, z-, z+); default: u = 0 on the side "
                   "walls, no flux at floor and ceiling", "the wall conditions "
                   "(`solution_field.walls.Walls`)"),
@@ -136,6 +138,11 @@ KEYS = {
         "cutoff": ("L0", "0 < cutoff <= half the smaller side of the box; default 0.5",
                    "the range of the repulsion"),
         "stiffness": ("1", "> 0", "the strength of the repulsion"),
+        "adhesion_depth": ("1", "0 <= depth <= 0.01; default 0 (no adhesion)",
+                           "depth of the adhesive well between gels, per surface node (a "
+                           "sensitivity)"),
+        "adhesion_range": ("L0", "0 < range <= 5; default 1",
+                           "width of the adhesive well beyond the cutoff"),
     },
     "filaments": {
         "columns": ("lattice", "a list of [i, j] node columns", "where the filaments run"),
@@ -147,21 +154,25 @@ KEYS = {
         "theta0": ("rad", "finite; default pi", "the rest angle"),
     },
     "run": {
-        "dt": ("T0", "> 0 and <= t_end; default 0.1 (lone), 0.02 (world)", "the time step"),
+        "dt": ("T0", "> 0 and <= t_end; default 0.1 (lone), 0.02 (world; the shipped world "
+                      "scenes set 0.125)", "the time step"),
         "t_end": ("T0", "> 0; default 100", "the end time"),
         "record_every": ("T0", "> 0; default 1", "the interval of the records"),
         "snapshot_every": ("T0", "> 0; default none", "the interval of full snapshots"),
         "frame_every": ("T0", "> 0, finite; world only; default none",
                         "the interval of movie frames"),
         "mechanics_substeps": ("", "an integer >= 1 or 'auto' (world default)",
-                               "sub-steps of the node move per step"),
+                               "sub-steps of the node move per step (the 'heun' and 'euler' "
+                               "steps; the symmetric step's RKC2 move takes its own stages)"),
         "check_every": ("steps", "an integer >= 1; default 1", "how often the state is checked"),
-        "limit_every": ("steps", "an integer >= 1; default 200 (lone), 500 (world)",
+        "limit_every": ("steps", "an integer >= 1; default 200 (lone); world: every 12.5 T0 "
+                        "with the symmetric step, 500 steps otherwise",
                         "how often the time-step limits are re-estimated"),
         "limit_phi_change": ("1", "> 0; lone gel only; default none",
                              "re-estimate the limits whenever an element's phi moved this much"),
-        "coupling": ("", "'heun' (default) or 'euler'; world only",
-                     "the coupled step of exchange, transport and solution"),
+        "coupling": ("", "'symmetric' (default), 'heun' or 'euler'; world only",
+                     "the world step: the second-order palindrome of RKC2 node move and "
+                     "IMEX chemistry, or the earlier first-order steps"),
     },
 }
 

@@ -20,15 +20,15 @@ OVER = ["run.record_every=0.5"]
 
 @pytest.fixture
 def interrupted(tmp_path, monkeypatch):
-    """A run to t = 3 stopped by SIGINT after step 40, with its checkpoint."""
+    """A run to t = 3 stopped by SIGINT after step 10 (of dt 0.125), with its checkpoint."""
     from solution_field import SolutionGrid
     out = tmp_path / "k.nc"
     original = SolutionGrid.step
-    fired = []  # once: the Heun coupling runs two solution stages per world step
+    fired = []  # once: a world step runs two solution stages
 
     def step(self, dt, step_index=0, **kwargs):
         original(self, dt, step_index=step_index, **kwargs)
-        if step_index == 40 and not fired:
+        if step_index == 10 and not fired:
             fired.append(step_index)
             signal.raise_signal(signal.SIGINT)
 
@@ -43,7 +43,7 @@ def interrupted(tmp_path, monkeypatch):
 @pytest.mark.parametrize("argv,fragment", [
     (["two-gels"], "scene 'gel-in-solution' -> 'two-gels'"),
     ([SCENE, "--seed", "2"], "seed 1 -> 2"),
-    ([SCENE, "--set", "run.dt=0.01"], "run.dt 0.025 -> 0.01"),
+    ([SCENE, "--set", "run.dt=0.01"], "run.dt 0.125 -> 0.01"),
     ([SCENE, "--t-end", "0.5"], "the checkpoint's time"),
 ])
 def test_resume_with_another_scene_seed_override_or_an_end_passed_is_refused(
