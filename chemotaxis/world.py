@@ -540,7 +540,7 @@ class World:
         """The chemistry over dt at frozen geometry by the IMEX scheme ARS(2,2,2) (Ascher,
         Ruuth and Spiteri, Appl. Numer. Math. 25, 151, 1997; docs/model.md, "Coupled
         step"): the exchange, the gel transport and the solution step T explicit, the
-        gels' reaction R implicit, with ``gamma = 1 - 1/sqrt(2)``, ``delta = 1 - 1/(2 gamma)``:
+        gels' reaction R implicit, with ``gamma = 1 - 1/sqrt(2)``, ``delta = 1 - 1/(2 gamma)``::
 
             Y2 = y + gamma dt T(y) + gamma dt R(Y2)
             y1 = y + dt (delta T(y) + (1 - delta) T(Y2)) + dt ((1 - gamma) R(Y2) + gamma R(y1))

@@ -10,7 +10,7 @@ square root of the stiffness instead of linearly.
 
 With ``w0 = 1 + eps / s^2`` (damping ``eps = 2/13``), ``T_j`` the Chebyshev polynomials
 of the first kind, ``w1 = T_s'(w0) / T_s''(w0)``, ``b_j = T_j''(w0) / T_j'(w0)^2``
-(``b_0 = b_1 = b_2``) and ``a_j = 1 - b_j T_j(w0)``, one step from ``y0`` is
+(``b_0 = b_1 = b_2``) and ``a_j = 1 - b_j T_j(w0)``, one step from ``y0`` is::
 
     Y_0 = y0,   Y_1 = y0 + mu~_1 h F(y0)
     Y_j = (1 - mu_j - nu_j) y0 + mu_j Y_{j-1} + nu_j Y_{j-2}
