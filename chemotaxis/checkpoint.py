@@ -42,8 +42,16 @@ class CheckpointError(ParameterError):
 
 
 def checkpoint_path(out) -> Path:
+    """Where a run writing ``out`` keeps its checkpoint while it runs."""
     out = Path(out)
     return out.with_name(out.name + ".checkpoint")
+
+
+def final_state_path(out) -> Path:
+    """Where a finished run keeps its final state, when asked to (a checkpoint at its
+    end time, from which a larger end time extends the run)."""
+    out = Path(out)
+    return out.with_name(out.name + ".final.checkpoint")
 
 
 def save_checkpoint(path, world, recorder, meta) -> Path:

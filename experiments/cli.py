@@ -78,12 +78,12 @@ def _cmd_movie(args) -> int:
 
 
 def _cmd_ensemble(args) -> int:
-    """Run (or resume) an ensemble; exit 0 when every seed is done, 1 when some failed."""
-    from experiments.ensemble import parse_seeds, run_ensemble
+    """Run, resume or extend an ensemble; exit 0 when every seed is done, 1 when some failed."""
+    from experiments.ensemble import run_ensemble
 
     from gel_errors import ParameterError
 
-    seeds = parse_seeds(args.seeds)
+    scene, seeds, out, overrides = _ensemble_target(args)
     workers = None
     if args.workers is not None:
         try:
@@ -93,27 +93,57 @@ def _cmd_ensemble(args) -> int:
         if workers < 1:
             raise ParameterError("--workers", args.workers, "an integer >= 1")
     where = f"scheduler {args.scheduler}" if args.scheduler else f"{workers or 2} local workers"
-    print(f"chemotaxis ensemble: scene {args.scene!r}, {len(seeds)} seeds "
+    print(f"chemotaxis ensemble: scene {scene!r}, {len(seeds)} seeds "
           f"({seeds[0]}..{seeds[-1]}), {where}")
     try:
-        result = run_ensemble(args.scene, seeds, args.out, overrides=args.set or [],
+        result = run_ensemble(scene, seeds, out, overrides=overrides,
                               t_end=args.t_end, workers=workers, scheduler=args.scheduler,
                               retry_failed=args.retry_failed, progress=not args.quiet,
-                              checkpoint_every=args.checkpoint_every)
+                              checkpoint_every=args.checkpoint_every,
+                              keep_final_state=not args.no_final_state)
     except KeyboardInterrupt:  # Ctrl-C in the parent: the workers stop with it
-        print(f"chemotaxis: interrupted: finished replicas are kept in {args.out}, running ones "
+        print(f"chemotaxis: interrupted: finished replicas are kept in {out}, running ones "
               "keep their last checkpoint; the same command resumes", file=sys.stderr)
         return 130
     print(f"  {result.tally()}")
-    print(f"  ran {len(result.ran)} replica(s) in {result.wall_time_s:.1f} s, "
+    print(f"  ran {len(result.ran)} replica(s) in {result.wall_time_s:.1f} s "
+          f"({len(result.extended)} extended from their final states), "
           f"skipped {len(result.skipped)} already done")
     for seed, entry in result.failed.items():
         print(f"  seed {seed} failed: {entry.get('error_type')}: {entry.get('error')}")
     if result.failed and not args.retry_failed:
         print("  (rerun with --retry-failed to retry the failed seeds)")
-    print(f"  files: {Path(args.out).resolve()}  (manifest.json; open all finished replicas "
+    print(f"  files: {Path(out).resolve()}  (manifest.json; open all finished replicas "
           f"with experiments.ensemble.open_ensemble)")
     return 1 if result.failed else 0
+
+
+def _ensemble_target(args):
+    """``(scene, seeds, out folder, overrides)``: as given, or, when the scene argument is
+    an ensemble folder, that folder's (``--seeds`` and ``--set`` may still narrow or
+    repeat them; they are compared with the folder's as on any resume)."""
+    from experiments.ensemble import MANIFEST_NAME, parse_seeds, read_manifest
+
+    from gel_errors import ParameterError
+
+    folder = Path(args.scene)
+    if folder.is_dir():
+        manifest = read_manifest(folder)
+        if manifest is None:
+            raise ParameterError("scene", args.scene, f"a scene name, a .toml file or an "
+                                 f"ensemble folder (this folder has no {MANIFEST_NAME})")
+        if args.out is not None and Path(args.out).resolve() != folder.resolve():
+            raise ParameterError("--out", args.out, f"omitted or {args.scene} when the "
+                                 "scene argument is an ensemble folder")
+        seeds = parse_seeds(args.seeds if args.seeds is not None
+                            else sorted(int(s) for s in manifest["seeds"]))
+        overrides = args.set if args.set is not None else manifest.get("overrides", [])
+        return manifest.get("scene_argument", manifest["scene"]), seeds, folder, overrides
+    for flag, value in (("--seeds", args.seeds), ("--out", args.out)):
+        if value is None:
+            raise ParameterError(flag, None, "a value: it is required with a scene (an "
+                                 "ensemble folder as the first argument brings its own)")
+    return args.scene, parse_seeds(args.seeds), args.out, args.set or []
 
 
 def _cmd_accuracy(args) -> int:
@@ -169,8 +199,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
                      help="save the full state every T of simulated time (world scenes)")
     run.add_argument("--resume", action="store_true",
-                     help="continue from <out>.checkpoint when it exists (same scene, "
-                          "overrides and seed; a larger --t-end extends the run)")
+                     help="continue from <out>.checkpoint, else from a kept final state "
+                          "<out>.final.checkpoint, when one exists (same scene, overrides "
+                          "and seed; a larger --t-end extends the run)")
     run.add_argument("--force", action="store_true",
                      help="overwrite an existing output file (refused otherwise)")
     run.add_argument("--no-space-check", action="store_true",
@@ -190,10 +221,15 @@ def build_parser() -> argparse.ArgumentParser:
     movie.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
     movie.add_argument("--force", action="store_true", help="replace an existing movie file")
     movie.set_defaults(func=_cmd_movie)
-    ens = sub.add_parser("ensemble", help="run seeded replicas of a scene on dask (resumable)")
-    ens.add_argument("scene", help="shipped scene name or .toml path")
-    ens.add_argument("--seeds", required=True, help="seeds: start:stop (stop excluded) or a,b,c")
-    ens.add_argument("--out", required=True, help="folder for the replica files and manifest.json")
+    ens = sub.add_parser("ensemble", help="run seeded replicas of a scene on dask (resumable, "
+                         "extensible)")
+    ens.add_argument("scene", help="shipped scene name or .toml path, or an ensemble folder "
+                     "(its scene, seeds and overrides; with a later --t-end, extends it)")
+    ens.add_argument("--seeds", default=None,
+                     help="seeds: start:stop (stop excluded) or a,b,c (required with a scene)")
+    ens.add_argument("--out", default=None,
+                     help="folder for the replica files and manifest.json (required with a "
+                          "scene)")
     ens.add_argument("--workers", default=None, metavar="N",
                      help="worker processes of the local cluster (default 2)")
     ens.add_argument("--scheduler", default=None, metavar="ADDR",
@@ -204,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--retry-failed", action="store_true", help="rerun seeds marked failed")
     ens.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
                      help="checkpoint each replica every T of simulated time (world scenes)")
+    ens.add_argument("--no-final-state", action="store_true",
+                     help="do not keep each replica's final state (<replica>.nc.final."
+                          "checkpoint); without it the ensemble cannot be extended")
     ens.add_argument("--quiet", action="store_true", help="no progress line")
     ens.set_defaults(func=_cmd_ensemble)
     accuracy = sub.add_parser("accuracy", help="error against run time for each integrator")

@@ -31,7 +31,10 @@ runner clears the folder when it starts and ends, so a killed runner's files nev
 
 With ``checkpoint_every`` (``--checkpoint-every``, world scenes) each replica saves its
 full state next to its file on that schedule, and a rerun replica (killed, stopped, or
-left running) continues from its last checkpoint, bit-identically.
+left running) continues from its last checkpoint, bit-identically.  Replicas of world
+scenes keep their final state (``keep_final_state``), and a later ``t_end`` on a finished
+folder extends them (:mod:`experiments.ensemble_extension`); without ``t_end`` a folder
+runs to its own end time.
 
 Seeds: the replica for integer seed ``s`` draws its initial noise from
 ``numpy.random.SeedSequence(s)`` (inside the run); the manifest records that root entropy
@@ -226,7 +229,7 @@ def align_numba_environment() -> None:
 
 
 def _run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
-                 replica_setup=None) -> dict:
+                 replica_setup=None, keep_final=False) -> dict:
     """Run one replica in a worker; return its manifest entry (never raises for a replica
     failure: a numerical stop or any exception becomes a ``"failed"`` entry).
 
@@ -239,19 +242,27 @@ def _run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
         numba.set_num_threads(1)
     from experiments.run import run_scene
 
+    from chemotaxis.checkpoint import final_state_path
+    from experiments.run import resume_source
+
     out = Path(out)
-    out.unlink(missing_ok=True)  # a stale partial file of an earlier attempt is not this run's
+    source = resume_source(out)  # a checkpoint of a stopped attempt, else a final state
+    if source is None:
+        out.unlink(missing_ok=True)  # a stale partial file of an earlier attempt
     if replica_setup is not None:
         replica_setup(seed)
     start = _time.perf_counter()
     entry = {"file": out.name, "started": _now(), "host": os.uname().nodename, "pid": os.getpid(),
              "numba_threads": numba.get_num_threads()}
     status = StatusWriter(status_path(out.parent, seed), seed)
-    extra = {}
-    if checkpoint_every:
-        from chemotaxis.checkpoint import checkpoint_path
-        extra = {"checkpoint_every": checkpoint_every, "resume": True}
-        entry["resumed_from_checkpoint"] = checkpoint_path(out).exists()
+    extra = {"checkpoint_every": checkpoint_every} if checkpoint_every else {}
+    if keep_final:
+        extra["keep_final_state"] = True
+    if source is not None or checkpoint_every:
+        extra["resume"] = True
+        entry["resumed_from_checkpoint"] = source is not None
+        if source is not None:
+            entry["resumed_from"] = source.name
     try:
         with status:  # the status file goes when the replica ends, however it ends
             ds, _ = run_scene(scene, seed=seed, overrides=list(overrides), out=out, t_end=t_end,
@@ -267,9 +278,11 @@ def _run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
         if out.exists():
             entry["partial_file"] = out.name
     else:
+        final = final_state_path(out)
         entry.update(state="done", stop_reason=str(ds.attrs.get("stop_reason", "")),
                      sim_wall_time_s=float(ds.attrs.get("wall_time_s", float("nan"))),
-                     steps=int(ds.attrs.get("steps", -1)))
+                     steps=int(ds.attrs.get("steps", -1)), end_time=float(t_end),
+                     final_state=final.name if final.is_file() else None)
         outcome = _classify(ds)
         if outcome is not None:
             entry["outcome"] = outcome
@@ -310,6 +323,7 @@ class EnsembleResult:
     manifest: dict
     ran: list[int] = field(default_factory=list)       # replicas run this time
     skipped: list[int] = field(default_factory=list)   # already done before
+    extended: list[int] = field(default_factory=list)  # done before, continued to t_end
     wall_time_s: float = 0.0
     workers: int = 0
     scheduler_address: str = ""
@@ -434,6 +448,8 @@ def _remove_stale_temporaries(out_dir: Path, names) -> None:
 
 
 def _check_same_ensemble(manifest: dict, config: dict, out_dir: Path) -> None:
+    """Refuse a folder holding another scene or other overrides (the end time may grow,
+    see :mod:`experiments.ensemble_extension`)."""
     old = {k: manifest.get(k) for k in config}
     if old != config:
         raise ParameterError(
@@ -472,7 +488,7 @@ def _connect(scheduler, workers):
 
 def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=None,
                  scheduler=None, retry_failed=False, progress=True, checkpoint_every=None,
-                 replica_setup=None) -> EnsembleResult:
+                 replica_setup=None, keep_final_state=True) -> EnsembleResult:
     """Run the replicas of ``scene`` for ``seeds`` into ``out_dir``; resume what is there.
 
     Parameters
@@ -481,7 +497,9 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
     seeds : list of ints, one int, or a string ``"start:stop"`` (stop excluded)
     out_dir : folder for the replica files and ``manifest.json``
     overrides : ``key=value`` scene overrides for every replica
-    t_end : end time (T0) for every replica (default: the scene's)
+    t_end : end time (T0) for every replica (default: the scene's); on a folder whose
+        replicas are done, a later one extends them (see
+        :mod:`experiments.ensemble_extension`), an earlier one is refused
     workers : worker processes of the local cluster (default 2; not with ``scheduler``)
     scheduler : address of an existing dask scheduler (``tcp://...``), a ``Client`` or a
         cluster object; default: start a local cluster
@@ -495,6 +513,8 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         for per-replica instrumentation such as logging or profiling.  It must be
         importable by the workers (a module-level function or class instance).  The test
         suite uses it to kill a worker in the middle of a replica.
+    keep_final_state : world scenes: keep each replica's state at its end next to its
+        file (``<replica>.nc.final.checkpoint``), so that a later ``t_end`` can extend it
 
     Returns an :class:`EnsembleResult`; every seed's state is in ``result.manifest``.
     Bad arguments raise :class:`~gel_errors.ParameterError`; a failing replica does not
@@ -524,8 +544,11 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
             raise ParameterError("checkpoint_every", checkpoint_every, "a time > 0 (T0)")
     name, scene_dict, scene_text = load_scene(  # ParameterError for a bad scene/override
         scene, overrides + ([f"run.t_end={t_end!r}"] if t_end is not None else []))
-    check_run_times(scene_dict.get("run", {}), 0.02 if is_world_scene(scene_dict) else 0.1,
-                    100.0)
+    world_scene = is_world_scene(scene_dict)
+    check_run_times(scene_dict.get("run", {}), 0.02 if world_scene else 0.1, 100.0)
+    ends = (float(scene_dict.get("run", {}).get("t_end", 100.0)),  # asked for, and the
+            float(load_scene(scene, overrides)[1].get("run", {}).get("t_end", 100.0)))  # scene's
+    keep_final_state = bool(keep_final_state) and world_scene
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ParameterError("out", str(out_dir), "a folder (it is a file)")
@@ -537,44 +560,65 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         with folder_lock(out_dir):
             return _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end,
                                   workers, remote, retry_failed, progress, checkpoint_every,
-                                  replica_setup)
+                                  replica_setup, ends, keep_final_state, world_scene)
     finally:
         if remote is not None and remote[2]:
             remote[0].close()
 
 
 def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end, workers,
-                   remote, retry_failed, progress, checkpoint_every, replica_setup):
+                   remote, retry_failed, progress, checkpoint_every, replica_setup, ends,
+                   keep_final, world_scene):
     """The part of :func:`run_ensemble` that runs under the folder's lock."""
-    config = {"scene": name, "overrides": overrides, "t_end": t_end}
+    from experiments import ensemble_extension as extension
+
+    end, scene_end = ends
+    config = {"scene": name, "overrides": overrides}
     manifest = read_manifest(out_dir)
     clear_statuses(out_dir)  # a killed runner's; we hold the lock, so no replica is ours yet
     if manifest is None:
-        manifest = {"manifest_version": MANIFEST_VERSION, **config,
-                    "scene_argument": str(scene), "scene_toml": scene_text,
+        manifest = {"manifest_version": MANIFEST_VERSION, **config, "t_end": t_end,
+                    "end_time": end, "scene_argument": str(scene), "scene_toml": scene_text,
                     "seed_sequence": "numpy.random.SeedSequence(seed) per replica; "
                                      "entropy == seed for integer seeds",
                     "created": _now(), "seeds": {}}
     else:
         _check_same_ensemble(manifest, config, out_dir)
+        if t_end is None:  # without --t-end, a folder runs to its own end
+            end = extension.ensemble_end(manifest, scene_end)
+        extension.require_later_end(end, extension.ensemble_end(manifest, scene_end), out_dir)
+    old_end = extension.ensemble_end(manifest, scene_end)
 
-    to_run, skipped = [], []
+    to_run, skipped, extended = [], [], []
     for s in seed_list:
         entry = _seed_entry(manifest, s)
         if entry is None or entry["state"] == "running":
             to_run.append(s)
         elif entry["state"] == "done":
-            (skipped if (out_dir / entry["file"]).is_file() else to_run).append(s)
+            if not (out_dir / entry["file"]).is_file():
+                to_run.append(s)
+            elif extension.replica_end(entry, old_end) < end - extension.TOLERANCE:
+                extended.append(s)
+            else:
+                skipped.append(s)
         elif entry["state"] == "failed":
             if retry_failed:
                 to_run.append(s)
         else:
             to_run.append(s)
+    extension.require_final_states(out_dir, manifest, extended, end, world_scene)
+    to_run = sorted(to_run + extended)
     result = EnsembleResult(out_dir=out_dir, scene=name, seeds=seed_list, manifest=manifest,
-                            skipped=skipped)
+                            skipped=skipped, extended=extended)
     start = _time.perf_counter()
     if not to_run:  # everything done (or failed and not retried): touch nothing
         return result
+    if end > old_end + extension.TOLERANCE:
+        manifest.setdefault("extensions", []).append(
+            {"from_end_time": old_end, "to_end_time": end, "at": _now()})
+    if t_end is not None:
+        manifest["t_end"] = t_end
+    manifest["end_time"] = end
 
     _warm_numba_cache(scene, overrides, to_run[0])
     names = [replica_file_name(name, s) for s in to_run]
@@ -608,8 +652,11 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
                 "state": "running", "file": out.name, "seed": s, "entropy": int(seq.entropy),
                 "spawn_key": list(seq.spawn_key), "attempt": previous.get("attempt", 0) + 1,
                 "submitted": _now()}
-            future = client.submit(_run_replica, scene, s, overrides, str(out), t_end,
-                                   checkpoint_every, replica_setup,
+            if s in extended:
+                manifest["seeds"][str(s)]["extended_from"] = extension.replica_end(previous,
+                                                                                  old_end)
+            future = client.submit(_run_replica, scene, s, overrides, str(out), end,
+                                   checkpoint_every, replica_setup, keep_final,
                                    key=f"{name}-seed{s:04d}-{uuid.uuid4().hex[:8]}",
                                    pure=False, retries=0)
             keys[future.key] = s

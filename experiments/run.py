@@ -39,7 +39,7 @@ from gels.simulation import steps_of
 
 def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, quiet=True,
               checkpoint_every=None, resume=False, force=False, observer=None,
-              check_space=True):
+              check_space=True, keep_final_state=False):
     """Run a scene and write its dataset; return ``(dataset, path)``.
 
     An existing output file is refused unless ``force`` (or it is the partial file of
@@ -49,7 +49,11 @@ def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, qu
     ``resume=True`` continues from that checkpoint when it exists, bit-identically to
     an uninterrupted run, provided scene, overrides and seed are the checkpoint's (a
     larger ``t_end`` extends the run).  The checkpoint is removed when the run
-    reaches ``t_end``.  ``observer``, if given, is called with ``(t, t_end)`` at every
+    reaches ``t_end``, unless ``keep_final_state``: then the state at ``t_end`` is kept
+    as ``<out>.final.checkpoint``, and a later ``resume=True`` with a larger ``t_end``
+    continues from it (when no ``<out>.checkpoint`` is newer), rewrites ``out`` with the
+    whole record, bit-identical to one long run, and keeps the new final state.
+    ``observer``, if given, is called with ``(t, t_end)`` at every
     record, even when ``quiet`` (an ensemble replica's status file).  ``check_space=False``
     skips the comparison of the estimated output size with the free space.  Another live
     run on ``out`` is refused; a file that appears at ``out`` during the run is left
@@ -64,21 +68,35 @@ def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, qu
     name, scene, text = load_scene(scene_name, overrides)
     world_scene = is_world_scene(scene)
     checkpoint_every = check_checkpoint_every(checkpoint_every, world_scene)
-    if resume and not world_scene:
-        raise ParameterError("--resume", True, "only with a world scene (one with a [box]); a "
-                             "lone gel has no checkpoints")
+    for flag, value in (("--resume", resume), ("keep_final_state", keep_final_state)):
+        if value and not world_scene:
+            raise ParameterError(flag, True, "only with a world scene (one with a [box]); a "
+                                 "lone gel has no checkpoints")
     check_run_times(scene.get("run", {}), 0.02 if world_scene else 0.1, 100.0)
     out = Path(out or f"runs/{name}-seed{seed}.nc")
-    from chemotaxis.checkpoint import checkpoint_path
-    resuming = resume and checkpoint_path(out).exists()
-    check_output_path(out, force=force or resuming)
+    source = resume_source(out) if resume else None
+    check_output_path(out, force=force or source is not None)
     about = {"name": name, "scene": scene, "text": text, "overrides": overrides, "seed": seed,
-             "replace": force or resuming, "check_space": check_space, "quiet": quiet}
+             "replace": force or source is not None, "check_space": check_space,
+             "quiet": quiet}
     with output_lock(out):
         if not world_scene:
             return _run_lone_gel(about, out, quiet, observer)
         from experiments.world_run import run_world
-        return run_world(about, out, quiet, checkpoint_every, resuming, observer)
+        return run_world(about, out, quiet, checkpoint_every, source, observer,
+                         keep_final_state)
+
+
+def resume_source(out) -> Path | None:
+    """The state a resumed run on ``out`` continues from: ``<out>.checkpoint`` (a run
+    that stopped), else ``<out>.final.checkpoint`` (a finished run that kept its final
+    state), else None (the run starts afresh)."""
+    from chemotaxis.checkpoint import checkpoint_path, final_state_path
+
+    for path in (checkpoint_path(out), final_state_path(out)):
+        if path.exists():
+            return path
+    return None
 
 
 def before_first_step(about, out, model, make_recorder, simulation, run) -> None:

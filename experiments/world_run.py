@@ -8,14 +8,17 @@ says so.  A signal stops the loop between two whole steps, so the checkpoint sav
 then continues exactly like an uninterrupted run.  With ``--checkpoint-every`` a run
 that reaches its end saves a last checkpoint before it writes the netCDF file, so a
 failed write (a full disk) loses no computing: ``--resume`` writes the output from it.
-The checkpoint is removed once the output is written.
+The checkpoint is removed once the output is written, or, when the run keeps its final
+state, renamed to ``<out>.final.checkpoint``: a resumed run with a larger end time then
+continues from there and writes the whole record again.  A run resumed from a final
+state keeps its new one too, so the final state never falls behind the output.
 """
 
 from __future__ import annotations
 
-import time as _time
-
+import os
 import sys
+import time as _time
 
 from experiments.progress import Progress
 from experiments.resume import require_reachable_end, require_same_run, run_identity
@@ -27,7 +30,7 @@ from gel_errors import StabilityError, WriteError
 from gels.simulation import Simulation, steps_of
 
 
-def _start(about, ckpt, resuming, quiet):
+def _start(about, source, quiet):
     """``(world, recorder, run table, wall time before, extra attributes)``."""
     from chemotaxis.checkpoint import load_checkpoint
     from chemotaxis.recording import RunRecorder
@@ -36,30 +39,35 @@ def _start(about, ckpt, resuming, quiet):
     identity = run_identity(about["name"], about["scene"], about["seed"])
     run = dict(about["scene"].get("run", {}))
     t_end = float(run.get("t_end", 100.0))
-    if not resuming:
+    if source is None:
         world, run = build_world(about["scene"], about["seed"])
         recorder = RunRecorder(world, snapshot_every=run.get("snapshot_every"),
                                frame_every=check_interval(run, "frame_every"))
         return world, recorder, dict(run, t_end=t_end), 0.0, {}, identity
-    world, recorder, meta = load_checkpoint(ckpt)
-    require_same_run(ckpt, meta.get("identity"), identity)
+    world, recorder, meta = load_checkpoint(source)
+    require_same_run(source, meta.get("identity"), identity)
     require_reachable_end(t_end, world.time)
     first_end = float(meta["run"].get("t_end", 100.0))
     extra = {"resumed_at_t": world.time}
     if first_end != t_end:
         extra["t_end_changed"] = f"started with t_end = {first_end:g}, resumed to {t_end:g}"
     if not quiet:
-        print(f"  resuming from {ckpt} at t = {world.time:.6g}")
+        print(f"  resuming from {source} at t = {world.time:.6g}")
     return world, recorder, dict(meta["run"], t_end=t_end), meta["wall"], extra, identity
 
 
-def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
+def run_world(about, out, quiet, checkpoint_every, source=None, observer=None,
+              keep_final=False):
+    """Step a world scene from ``source`` (a checkpoint) or afresh; keep the final state
+    at ``<out>.final.checkpoint`` when ``keep_final`` or when resumed with one there."""
     from chemotaxis import checkpoint as ckpt_module
 
     ckpt = ckpt_module.checkpoint_path(out)
+    final = ckpt_module.final_state_path(out)
+    keep_final = keep_final or (source is not None and final.exists())
     from chemotaxis.recording import RunRecorder
 
-    world, recorder, run, wall_before, extra, identity = _start(about, ckpt, resuming, quiet)
+    world, recorder, run, wall_before, extra, identity = _start(about, source, quiet)
     t_end = run["t_end"]
 
     def make_recorder():
@@ -95,16 +103,29 @@ def run_world(about, out, quiet, checkpoint_every, resuming, observer=None):
         if signals.signum is not None and error is None:
             signum = signals.signum
             stop_reason = stop_reason_for(signum, world.time)
-        if checkpoint_every and error is None:  # the state, before the file that may fail
+        if (checkpoint_every or keep_final) and error is None:  # before the file that may fail
             saved = _final_checkpoint(save, world, ckpt)
         attrs = run_attributes(world, about, wall_before + _time.perf_counter() - start,
                                stop_reason, extra)
         ds, groups = recorder.datasets(attrs)
         out = write_result(ds, out, groups, about, saved)
-    if stop_reason == "t_end reached" and ckpt.exists():
-        ckpt.unlink()  # only once the result is safely written
+    if stop_reason == "t_end reached":  # only once the result is safely written
+        _settle_end_state(ckpt, final, keep_final, saved is not None)
     finish(ds, out, error, signum, saved if signum is not None else None)
     return ds, out
+
+
+def _settle_end_state(ckpt, final, keep: bool, saved: bool) -> None:
+    """At the end: the last checkpoint becomes the final state (``keep`` and ``saved``)
+    or goes.  A kept final state that could not be renewed stays (an older one is still
+    a valid start: the run from it gives the same record); one that is not kept described
+    a file now replaced and goes too."""
+    if keep and saved:
+        os.replace(ckpt, final)
+        return
+    ckpt.unlink(missing_ok=True)
+    if not keep:
+        final.unlink(missing_ok=True)
 
 
 def _scheduled_checkpoint(save, world) -> None:
