@@ -95,7 +95,7 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
     simulation)``, when given, is called once everything is built, before the first step.
     """
     from chemotaxis.recording import RunRecorder
-    from experiments.run import run_attributes
+    from experiments.run_common import run_attributes
 
     run = dict(scene.get("run", {}))
     require_keys(run, RUN_KEYS, "run")

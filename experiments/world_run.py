@@ -22,8 +22,8 @@ import time as _time
 
 from experiments.progress import Progress
 from experiments.resume import require_reachable_end, require_same_run, run_identity
-from experiments.run import (before_first_step, finish, run_attributes, stop_reason_for,
-                             write_result)
+from experiments.run_common import (before_first_step, finish, run_attributes,
+                                    stop_reason_for, write_result)
 from experiments.run_checks import check_interval
 from experiments.stopping import StopSignals
 from gel_errors import StabilityError, WriteError

@@ -33,7 +33,7 @@ class DieWhileWriting(_Fault):
     """The replica leaves a half-written temporary file and exits."""
 
     def install(self) -> None:
-        import experiments.run as run_module
+        import experiments.run_common as run_common
 
         def dying_writer(ds, path, groups=None, **options):
             path = Path(path)
@@ -42,7 +42,7 @@ class DieWhileWriting(_Fault):
             os.write(fd, b"\x89HDF\r\n\x1a\n half a file")
             os._exit(1)
 
-        run_module.write_dataset = dying_writer  # the one writer of lone gels and worlds
+        run_common.write_dataset = dying_writer  # the one writer of lone gels and worlds
 
 
 class DieAfterCheckpoint(_Fault):

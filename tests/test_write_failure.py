@@ -17,7 +17,7 @@ import pytest
 import xarray as xr
 
 import experiments.output_size as output_size
-import experiments.run as run_module
+import experiments.run_common as run_common
 from chemotaxis.output import FAIL_WRITE_VARIABLE
 from experiments.cli import main
 from experiments.run import run_scene
@@ -68,7 +68,7 @@ def test_with_checkpoints_the_output_is_rewritten_elsewhere_without_computing(
     other.parent.mkdir()
     shutil.move(checkpoint, other.with_name("x.nc.checkpoint"))
     steps = []
-    monkeypatch.setattr(run_module, "WallEstimate", lambda *a, **k: steps.append)
+    monkeypatch.setattr(run_common, "WallEstimate", lambda *a, **k: steps.append)
     assert main(args + ["--resume", "--out", str(other)]) == 0
     assert steps == []  # no step was taken: the state was already at t_end
     assert main(args + ["--out", str(tmp_path / "straight.nc")]) == 0
@@ -104,7 +104,7 @@ def test_the_size_estimate_is_close_to_the_file_and_not_below_it(scene, t_end, s
         estimates.append(output_size.estimate_bytes(*args))
         return estimates[-1]
 
-    monkeypatch.setattr(run_module, "estimate_bytes", spy)
+    monkeypatch.setattr(run_common, "estimate_bytes", spy)
     _, path = run_scene(scene, t_end=t_end, overrides=sets, out=tmp_path / "x.nc")
     assert 0.8 <= os.path.getsize(path) / estimates[0] <= 1.0
 
