@@ -122,7 +122,7 @@ def _ensemble_target(args):
     """``(scene, seeds, out folder, overrides)``: as given, or, when the scene argument is
     an ensemble folder, that folder's (``--seeds`` and ``--set`` may still narrow or
     repeat them; they are compared with the folder's as on any resume)."""
-    from experiments.ensemble import MANIFEST_NAME, parse_seeds, read_manifest
+    from experiments.ensemble_folder import MANIFEST_NAME, parse_seeds, read_manifest
 
     from gel_errors import ParameterError
 

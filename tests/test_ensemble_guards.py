@@ -7,6 +7,7 @@ import textwrap
 import pytest
 
 import experiments.ensemble as ensemble
+import experiments.ensemble_cluster as ensemble_cluster
 from experiments.cli import main
 from experiments.folder_lock import folder_lock
 from gel_errors import ParameterError
@@ -32,7 +33,7 @@ def test_a_second_runner_on_a_locked_folder_exits_2_naming_the_holder(tmp_path, 
                                               ("tcp://127.0.0.1:1", "answers within 1 s")])
 def test_a_bogus_scheduler_is_one_line_exit_2_and_makes_no_folder(tmp_path, capsys, monkeypatch,
                                                                   address, fragment):
-    monkeypatch.setattr(ensemble, "CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(ensemble_cluster, "CONNECT_TIMEOUT_S", 1.0)
     out = tmp_path / "ens"
     code = main(["ensemble", SCENE, "--seeds", "0:2", "--out", str(out), "--scheduler", address,
                  "--quiet"])
@@ -74,9 +75,9 @@ def test_a_worker_environment_aligned_with_numba_survives_a_compile(mode, ok):
 
 COLD = textwrap.dedent("""
     import sys
-    import experiments.ensemble as ensemble
+    import experiments.ensemble_cluster as ensemble_cluster
     from experiments.cli import main
-    ensemble._warm_numba_cache = lambda *args, **kwargs: None   # the workers compile
+    ensemble_cluster.warm_numba_cache = lambda *args, **kwargs: None   # the workers compile
     if __name__ == "__main__":
         sys.exit(main(["ensemble", "gel-in-solution", "--seeds", "0:2", "--out", sys.argv[1],
                        "--workers", "2", "--quiet", "--t-end", "0.1"]))

@@ -6,6 +6,8 @@ import json
 from collections import Counter
 
 import experiments.ensemble as ensemble
+import experiments.ensemble_progress as ensemble_progress
+import experiments.ensemble_replica as ensemble_replica
 from experiments.replica_status import (StatusWriter, clear_statuses, read_statuses,
                                         running_text, status_dir, status_path)
 
@@ -52,7 +54,7 @@ def test_a_replica_task_writes_its_status_while_running_and_removes_it_when_done
 
     monkeypatch.setattr(run_module, "run_scene", watching)
     out = tmp_path / "gel-in-solution-seed0005.nc"
-    entry = ensemble._run_replica("gel-in-solution", 5, [], str(out), 2.0)
+    entry = ensemble_replica.run_replica("gel-in-solution", 5, [], str(out), 2.0)
     assert entry["state"] == "done" and out.is_file()
     assert seen and all(list(s) == [5] for s in seen)
     assert seen[0][5]["t_end"] == 2.0 and seen[0][5]["t"] <= 1.0
@@ -69,7 +71,7 @@ def test_a_failing_replica_removes_its_status_too(tmp_path, monkeypatch):
 
     monkeypatch.setattr(run_module, "run_scene", crashing)
     out = tmp_path / "gel-in-solution-seed0001.nc"
-    entry = ensemble._run_replica("gel-in-solution", 1, [], str(out), 8.0)
+    entry = ensemble_replica.run_replica("gel-in-solution", 1, [], str(out), 8.0)
     assert entry["state"] == "failed" and "the replica broke" in entry["error"]
     assert not status_path(tmp_path, 1).exists()
 
@@ -87,7 +89,7 @@ def test_the_progress_line_names_each_running_replicas_simulated_time(tmp_path):
     running = read_statuses(tmp_path, [3, 4, 7, 8])
     assert sorted(running) == [3, 4]
     stream = io.StringIO()
-    bar = ensemble._ProgressLine(10, True, stream=stream)
+    bar = ensemble_progress.ProgressLine(10, True, stream=stream)
     bar(Counter(done=1, running=2), Counter(), running=running)
     line = stream.getvalue()
     assert "1/10 done, 0 failed, 2 running" in line
@@ -98,7 +100,7 @@ def test_the_progress_line_names_each_running_replicas_simulated_time(tmp_path):
 
 def test_off_a_terminal_polls_print_a_line_per_five_percent_of_the_work_only():
     stream = io.StringIO()
-    bar = ensemble._ProgressLine(2, True, stream=stream)
+    bar = ensemble_progress.ProgressLine(2, True, stream=stream)
     counts = Counter(running=2)
     for k in range(101):  # each poll: both replicas at k % of their run
         t = 100.0 * k
