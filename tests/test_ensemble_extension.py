@@ -110,7 +110,8 @@ def test_a_compacted_results_folder_says_it_cannot_be_extended_and_what_to_do(tm
     code = main(["ensemble", str(out), "--t-end", "30000", "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1, err
-    assert "32 of its done replicas (seeds 0-31) keep no final state" in err
+    n = len(manifest["seeds"])  # 32 when this was written
+    assert f"{n} of its done replicas (seeds 0-{n - 1}) keep no final state" in err
     assert "rerun the ensemble into a new folder (--out NEW --t-end 30000)" in err
     assert _mtimes(out) == before
 
