@@ -128,6 +128,7 @@ def build_world(scene: dict, seed=0):
             raise ParameterError(f"box.size[{i}]", s, f"a length >= 3 h = {3 * h:g} (L0)")
     shape = tuple(int(round(s / h)) for s in size)
     check_memory(shape)
+    _check_walls_table(box.get("walls"))
     grid = SolutionGrid(shape, h, walls=box.get("walls"), reaction=box.get("reaction",
                         "disproportionation"), rate=box.get("rate"),
                         method=box.get("method", "explicit"))
@@ -200,3 +201,23 @@ def build_world(scene: dict, seed=0):
     if contact is not None:
         check_apart(world, entries)
     return world, run
+
+
+def _check_walls_table(walls):
+    """Name an unknown face or key of ``[box.walls]`` by its dotted path, as every other
+    table's (the conditions themselves are checked by :class:`solution_field.walls.Walls`)."""
+    from solution_field.walls import canonical_face
+    if not isinstance(walls, dict):
+        return
+    for face, spec in walls.items():
+        try:
+            canonical_face(face)
+        except ParameterError:
+            raise ParameterError(f"box.walls.{face}", walls[face],
+                                 "a known key: a face x-, x+, y-, y+, z- (floor) or z+ "
+                                 "(ceiling)") from None
+        if isinstance(spec, dict):
+            for key in spec:
+                if key not in ("kind", "value"):
+                    raise ParameterError(f"box.walls.{face}.{key}", spec[key],
+                                         "a known key: kind, value")
