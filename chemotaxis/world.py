@@ -119,7 +119,7 @@ class World:
     coupling = "euler"
     _heun_U = _heun_inflow = None
     _rkc_work = _imex_work = None
-    _move_rate = 0.0
+    _gel_rate = _contact_rate_bound = 0.0  # the move's rates (refresh_limits)
     #: elements whose implicit reaction stage did not converge (the symmetric step)
     implicit_unconverged = 0
     #: diagnostics of the order study (``studies.order_study``): ``hold_nodes`` keeps every
@@ -319,12 +319,15 @@ class World:
         rates = self._batch.mechanical_rates(self.contact is not None)
         limits["mechanics"] = min(np.inf if r == 0.0 else 2.0 / r for r in rates)
         contact_rate = 0.0
-        if self.contact is not None and self._near_contact():
+        self._contact_rate_bound = 0.0
+        if self.contact is not None:
             # an upper bound over the nodes: the mobility of the stiffest element
             mob = max(float(np.max(mobility(g.element_phi, g.params.lambda0, g.params.phi0)))
                       for g in self.gels)
-            limits["contact"] = self.contact.dt_limit(mob)
-            contact_rate = self.contact.rate(mob)
+            self._contact_rate_bound = self.contact.rate(mob)
+            if self._near_contact():
+                limits["contact"] = self.contact.dt_limit(mob)
+                contact_rate = self._contact_rate_bound
         for gi, s in enumerate(self.slots):
             for name, lim in s.gel.chemistry.dt_limits(s.gel).items():
                 limits[name] = min(lim, limits.get(name, math.inf))
@@ -341,7 +344,7 @@ class World:
                                  hint=f"use dt <= {lim:.4g} or a coarser grid")
         # the rates of the gel and of the contact springs add on a node in contact
         move_limit = 2.0 / (2.0 / limits["mechanics"] + contact_rate)
-        self._move_rate = 2.0 / move_limit
+        self._gel_rate = 2.0 / limits["mechanics"]
         if self.coupling == "symmetric":
             pass  # the RKC2 move takes as many stages as its rate asks (_move_rkc)
         elif self.mechanics_substeps == "auto":
@@ -604,7 +607,13 @@ class World:
         if self.hold_nodes:
             return
         b = self._batch
-        s = stages_for(h * self._move_rate / self.safety)
+        # the gels' own rate from the last estimate; the contact's whenever two gels or a
+        # gel and a wall are near now (a contact that starts between two estimates must
+        # not find the move with too few stages: measured, an overlap stop otherwise)
+        rate = self._gel_rate
+        if self._contact_rate_bound and self._near_contact():
+            rate += self._contact_rate_bound
+        s = stages_for(h * rate / self.safety)
         self.n_sub = s
         self.max_substeps_used = max(self.max_substeps_used, s)
         mut1, mu, nu, mut, gt = rkc_coefficients(s)
