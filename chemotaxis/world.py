@@ -66,6 +66,9 @@ from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChoos
 
 
 COUPLINGS = ("euler", "heun", "symmetric")
+#: the most a node may move in one RKC2 step of the symmetric step's node move (L0)
+MAX_NODE_MOVE = 0.25
+MAX_MOVE_PARTS = 1000
 #: simulated time between two limit estimates of the symmetric step (500 steps of 0.025)
 LIMIT_INTERVAL = 12.5
 #: ARS(2,2,2): gamma = 1 - 1/sqrt(2), delta = 1 - 1/(2 gamma)
@@ -600,10 +603,11 @@ class World:
 
     def _move_rkc(self, h):
         """The node move over ``h`` by RKC2 from the current positions and velocities
-        (computed on entry): the fewest stages whose stability interval covers
-        ``h lambda / safety``, ``lambda`` the mechanical plus contact rate of the last
-        limit estimate.  Leaves the geometry stale.  The recursion is
-        :func:`gels.rkc.rkc_step`'s, on the stacked arrays."""
+        (computed on entry), in as many parts as keep each node's travel per part within
+        ``MAX_NODE_MOVE``, each part with the fewest stages whose stability interval covers
+        ``h_part lambda / safety``, ``lambda`` the mechanical rate of the last limit estimate
+        plus the contact's when gels are near.  Leaves the geometry stale.  The recursion
+        is :func:`gels.rkc.rkc_step`'s, on the stacked arrays."""
         if self.hold_nodes:
             return
         b = self._batch
@@ -613,9 +617,25 @@ class World:
         rate = self._gel_rate
         if self._contact_rate_bound and self._near_contact():
             rate += self._contact_rate_bound
+        # a gel that collapses moves its nodes by up to 20 L0/T0: the move is cut into parts
+        # that each move a node by at most MAX_NODE_MOVE (the stability bound is linear;
+        # measured, an 8^3 gel's element inverted in one half step of 0.0625 moving 0.8 L0)
+        travel = float(np.abs(b.node_velocity).max()) * h
+        parts = (min(MAX_MOVE_PARTS, max(1, math.ceil(travel / MAX_NODE_MOVE)))
+                 if math.isfinite(travel) else 1)  # not finite: the next check stops the run
+        h /= parts
         s = stages_for(h * rate / self.safety)
-        self.n_sub = s
-        self.max_substeps_used = max(self.max_substeps_used, s)
+        self.n_sub = s * parts
+        self.max_substeps_used = max(self.max_substeps_used, s * parts)
+        for part in range(parts):
+            if part > 0:
+                self._mechanics_state()
+            self._rkc_step(h, s)
+
+    def _rkc_step(self, h, s):
+        """One RKC2 step of the nodes over ``h`` in ``s`` stages from the current
+        positions and velocities."""
+        b = self._batch
         mut1, mu, nu, mut, gt = rkc_coefficients(s)
         r = b.node_positions
         y0, f0, prev2, prev = self._rkc_buffers()
