@@ -66,8 +66,9 @@ from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChoos
 
 
 COUPLINGS = ("euler", "heun", "symmetric")
-#: the most a node may move in one RKC2 step of the symmetric step's node move (L0)
-MAX_NODE_MOVE = 0.25
+#: the most a node may move in one RKC2 step of the symmetric step's node move (L0; a
+#: half step that moved a collapsing 8^3 gel's nodes by 0.8 L0 inverted an element)
+MAX_NODE_MOVE = 0.5
 MAX_MOVE_PARTS = 1000
 #: simulated time between two limit estimates of the symmetric step (500 steps of 0.025)
 LIMIT_INTERVAL = 12.5
