@@ -155,7 +155,7 @@ KEYS = {
     },
     "run": {
         "dt": ("T0", "> 0 and <= t_end; default 0.1 (lone), 0.02 (world; the shipped world "
-                      "scenes set 0.125)", "the time step"),
+                      "scenes set 0.125, the squares of 8^3 and 10^3-element gels 0.0625)", "the time step"),
         "t_end": ("T0", "> 0; default 100", "the end time"),
         "record_every": ("T0", "> 0; default 1", "the interval of the records"),
         "snapshot_every": ("T0", "> 0; default none", "the interval of full snapshots"),
