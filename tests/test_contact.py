@@ -128,16 +128,12 @@ def test_gel_gel_contact_conserves_momentum_and_angular_momentum():
     assert np.abs(torque).max() < 1e-13 * scale * 1000
 
 
-def test_contact_force_is_minus_the_gradient_of_the_contact_energy():
-    positions = _close_scene(5, noise=0.1)
-    box = (12.0, 12.0, 8.0)
-    contact = Contact(box, ceiling=True)
+def _assert_force_is_minus_the_energy_gradient(contact, positions, picks, seed):
     out, _ = _forces(contact, positions)
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     h = 1e-6
     moved = [(g, n) for g in range(4) for n in np.flatnonzero(np.abs(out[g]).max(axis=1) > 0)]
-    picks = rng.choice(len(moved), size=40, replace=False)
-    for pick in picks:
+    for pick in rng.choice(len(moved), size=picks, replace=False):
         g, n = moved[pick]
         for axis in range(3):
             energies = []
@@ -149,8 +145,14 @@ def test_contact_force_is_minus_the_gradient_of_the_contact_energy():
             grad = (energies[0] - energies[1]) / (2 * h)
             # Central differences: O(h^2 U''') ~ 1e-12, round-off eps E / h ~ 1e-11, and
             # a jump of U'' (closest point changing region: face, edge, vertex) inside
-            # [-h, h] costs at most ~h k = 2e-8.  Forces are ~1e-3.
+            # [-h, h] costs at most ~h k = 2e-8 (the adhesive well's curvature, at most
+            # 4 depth / width^2, is below k too).  Forces are ~1e-3.
             assert -grad == pytest.approx(out[g][n, axis], abs=5e-8)
+
+
+def test_contact_force_is_minus_the_gradient_of_the_contact_energy():
+    _assert_force_is_minus_the_energy_gradient(Contact((12.0, 12.0, 8.0), ceiling=True),
+                                               _close_scene(5, noise=0.1), 40, 0)
 
 
 def test_dt_limit_bounds_the_contact_stiffness():
@@ -331,24 +333,8 @@ def test_adhesion_pulls_gels_together_beyond_the_cutoff_and_conserves_momentum()
 
 
 def test_adhesive_force_is_minus_the_gradient_of_the_energy():
-    positions = _close_scene(5, noise=0.1)
-    contact = Contact((12.0, 12.0, 8.0), **ADHESION)
-    out, _ = _forces(contact, positions)
-    rng = np.random.default_rng(1)
-    h = 1e-6
-    moved = [(g, n) for g in range(4) for n in np.flatnonzero(np.abs(out[g]).max(axis=1) > 0)]
-    for pick in rng.choice(len(moved), size=30, replace=False):
-        g, n = moved[pick]
-        for axis in range(3):
-            energies = []
-            for sign in (1.0, -1.0):
-                trial = [p.copy() for p in positions]
-                trial[g][n, axis] += sign * h
-                _forces(contact, trial)
-                energies.append(contact.last_energy)
-            # the well's curvature is at most 4 depth / width^2 = 0.0125 < k: the same bound
-            assert -(energies[0] - energies[1]) / (2 * h) == pytest.approx(out[g][n, axis],
-                                                                          abs=5e-8)
+    _assert_force_is_minus_the_energy_gradient(Contact((12.0, 12.0, 8.0), **ADHESION),
+                                               _close_scene(5, noise=0.1), 30, 1)
 
 
 def test_no_adhesion_gives_the_repulsive_forces_to_the_bit():
