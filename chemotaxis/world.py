@@ -559,7 +559,7 @@ class World:
         (the budget, :meth:`_account`).  Returns the reaction's change of U in the gels."""
         batch, grid, dt = self._batch, self.grid, self.dt
         gamma, delta = ARS_GAMMA, ARS_DELTA
-        U0, W0, T1, rho_U, rho_W = self._imex_buffers()
+        U0, W0, T1, rho_U, rho_W = self._work_arrays("_imex_work", 5, batch.U.shape)
         np.copyto(U0, batch.U)
         np.copyto(W0, batch.W)
         # stage 1: T at y_n, over gamma dt, then the implicit reaction
@@ -595,12 +595,14 @@ class World:
             g.chemistry.last_surface_inflow = delta / gamma * a + b
         return react
 
-    def _imex_buffers(self):
-        bufs = self._imex_work
-        n = self._batch.U.shape
-        if bufs is None or bufs[0].shape != n:
-            bufs = self._imex_work = tuple(np.empty(n) for _ in range(5))
-        return bufs
+    def _work_arrays(self, name, count, shape):
+        """``count`` work arrays of ``shape`` kept in the attribute ``name`` (remade when
+        the shape differs; left out of checkpoints)."""
+        arrays = getattr(self, name)
+        if arrays is None or arrays[0].shape != shape:
+            arrays = tuple(np.empty(shape) for _ in range(count))
+            setattr(self, name, arrays)
+        return arrays
 
     def _move_rkc(self, h):
         """The node move over ``h`` by RKC2 from the current positions and velocities
@@ -639,7 +641,7 @@ class World:
         b = self._batch
         mut1, mu, nu, mut, gt = rkc_coefficients(s)
         r = b.node_positions
-        y0, f0, prev2, prev = self._rkc_buffers()
+        y0, f0, prev2, prev = self._work_arrays("_rkc_work", 4, b.node_positions.shape)
         np.copyto(y0, r)
         np.copyto(f0, b.node_velocity)
         np.copyto(prev2, y0)
@@ -657,13 +659,6 @@ class World:
             prev2 += (gt[j] * h) * f0
             prev, prev2 = prev2, prev
         b.set_positions(prev)
-
-    def _rkc_buffers(self):
-        bufs = self._rkc_work
-        n = self._batch.node_positions.shape
-        if bufs is None or bufs[0].shape != n:
-            bufs = self._rkc_work = tuple(np.empty(n) for _ in range(4))
-        return bufs
 
     def _solution_step(self, dt=None):
         t = _time.perf_counter()
