@@ -165,3 +165,37 @@ def test_with_the_hand_over_the_symmetric_step_errs_far_less_than_heun():
     sym, _, _ = _ladder("symmetric", "all")
     heun, _, _ = _ladder("heun", "all")
     assert (sym * 10 < heun).all(), (sym, heun)
+
+
+def test_a_fast_move_is_cut_into_parts_that_each_travel_at_most_the_limit(monkeypatch):
+    """A move whose nodes would travel more than MAX_NODE_MOVE in one RKC2 step is cut into
+    parts (a collapsing 8^3 gel inverted an element otherwise); the parts follow the same
+    flow, so the gel ends where the single step puts it, to the step's own error."""
+    import chemotaxis.world as world_module
+
+    def swelling_world():
+        _, scene, _ = load_scene("gel-in-solution", [
+            "box.size=[24.0,24.0,14.0]", "gel.shape=[5,5,5]", "gels=[{position=[12.0,12.0]}]",
+            "gel.stretch=1.6", "chemistry.noise=0.0"])
+        return build_world(scene, 0)[0]
+
+    single = swelling_world()
+    single.run(1.0)
+    monkeypatch.setattr(world_module, "MAX_NODE_MOVE", 0.005)
+    parted = swelling_world()
+    seen = []
+    step = parted._rkc_step
+
+    def recording_step(h, s):
+        seen.append((h, float(np.abs(parted._batch.node_velocity).max())))
+        step(h, s)
+    monkeypatch.setattr(parted, "_rkc_step", recording_step)
+    parted.run(1.0)
+    assert len(seen) > 2 * parted.step_count  # more than one part per half step
+    first = seen[0]
+    assert first[0] * first[1] <= 0.005 * (1 + 1e-12)
+    moved = np.abs(single.gels[0].node_positions - parted.gels[0].node_positions).max()
+    travel = np.abs(single.gels[0].node_positions - swelling_world().gels[0].node_positions).max()
+    # measured 3.5e-3 of the travel: the single step's own error over this fast swelling;
+    # parts that broke the motion (a wrong share of h) would miss by a good part of it
+    assert travel > 0.1 and moved < 1e-2 * travel
