@@ -108,11 +108,14 @@ class World:
     grid : :class:`solution_field.SolutionGrid`, the box of solution
     contact : :class:`chemotaxis.contact.Contact` or None
     dt : time step
-    mechanics_substeps : int >= 1 or "auto"
-    safety : fraction of the mechanical limit used by "auto" sub-cycling
-    check_every, limit_every : cadence of the checks and of the limit estimates
-    coupling : "euler" or "heun", the time scheme of the explicit part of the step (the
-        exchange, the transport in the gels and the solution step; see :meth:`_step`)
+    mechanics_substeps : int >= 1 or "auto" (the "heun" and "euler" steps; the symmetric
+        step's RKC2 move takes its own stages)
+    safety : fraction of the mechanical limit used by "auto" sub-cycling, and of the RKC2
+        stability interval the symmetric step's move may fill
+    check_every, limit_every : cadence of the checks and of the limit estimates (steps;
+        default every 12.5 T0 with the symmetric step, 500 steps otherwise)
+    coupling : "symmetric" (default; :meth:`_step_symmetric`), "heun" or "euler" (the
+        earlier first-order steps; see :meth:`_step`)
     adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
         numba's threads now and then and use the faster (:class:`gels.threads.ThreadChooser`;
         results do not depend on it); false keeps small gels on one thread
