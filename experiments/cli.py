@@ -100,7 +100,8 @@ def _cmd_ensemble(args) -> int:
                               t_end=args.t_end, workers=workers, scheduler=args.scheduler,
                               retry_failed=args.retry_failed, progress=not args.quiet,
                               checkpoint_every=args.checkpoint_every,
-                              keep_final_state=not args.no_final_state)
+                              keep_final_state=not args.no_final_state,
+                              max_resumes=_max_resumes(args.max_resumes))
     except KeyboardInterrupt:  # Ctrl-C in the parent: the workers stop with it
         print(f"chemotaxis: interrupted: finished replicas are kept in {out}, running ones "
               "keep their last checkpoint; the same command resumes", file=sys.stderr)
@@ -109,6 +110,8 @@ def _cmd_ensemble(args) -> int:
     print(f"  ran {len(result.ran)} replica(s) in {result.wall_time_s:.1f} s "
           f"({len(result.extended)} extended from their final states), "
           f"skipped {len(result.skipped)} already done")
+    for seed, n in sorted(result.resumed.items()):
+        print(f"  seed {seed} lost its worker and was resumed {n} time(s)")
     for seed, entry in result.failed.items():
         print(f"  seed {seed} failed: {entry.get('error_type')}: {entry.get('error')}")
     if result.failed and not args.retry_failed:
@@ -116,6 +119,26 @@ def _cmd_ensemble(args) -> int:
     print(f"  files: {Path(out).resolve()}  (manifest.json; open all finished replicas "
           f"with experiments.ensemble.open_ensemble)")
     return 1 if result.failed else 0
+
+
+def _max_resumes(text):
+    """``--max-resumes`` as an int >= 0 (None: the runner's default)."""
+    from gel_errors import ParameterError
+
+    if text is None:
+        return _default_max_resumes()
+    try:
+        value = int(text)
+    except ValueError:
+        raise ParameterError("--max-resumes", text, "an integer >= 0") from None
+    if value < 0:
+        raise ParameterError("--max-resumes", text, "an integer >= 0")
+    return value
+
+
+def _default_max_resumes() -> int:
+    from experiments.ensemble import MAX_RESUMES
+    return MAX_RESUMES
 
 
 def _ensemble_target(args):
@@ -254,6 +277,9 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--no-final-state", action="store_true",
                      help="do not keep each replica's final state (<replica>.nc.final."
                           "checkpoint); without it the ensemble cannot be extended")
+    ens.add_argument("--max-resumes", default=None, metavar="N",
+                     help="resume a replica whose worker is lost (killed, crashed) from its "
+                          "last checkpoint up to N times before marking it failed (default 3)")
     ens.add_argument("--quiet", action="store_true", help="no progress line")
     ens.set_defaults(func=_cmd_ensemble)
     accuracy = sub.add_parser("accuracy", help="error against run time for each integrator")

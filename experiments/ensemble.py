@@ -7,13 +7,24 @@ opens the finished replicas with :func:`~experiments.ensemble_folder.open_ensemb
 
 Re-running the same command resumes: seeds marked done whose file exists are skipped,
 failed ones are retried only with ``retry_failed=True`` (``--retry-failed``), everything
-else runs.  A replica that fails (a numerical check, any exception, a worker that dies
-under it) is recorded and never stops the others; results are recorded as each replica
-finishes (``distributed.as_completed``), so nothing finished is lost.  A killed worker's
-task is not retried by dask (``distributed.scheduler.allowed-failures = 0``) and at most
-one replica is in flight per worker thread, so a dying worker takes only its own replica
-with it.  Where the replicas run (a local cluster, a scheduler, SLURM) is in
+else runs.  A replica that fails (a numerical check, any exception in it) is recorded and
+never stops the others; results are recorded as each replica finishes
+(``distributed.as_completed``), so nothing finished is lost.  A killed worker's task is
+not retried by dask (``distributed.scheduler.allowed-failures = 0``) and at most one
+replica is in flight per worker thread, so a dying worker takes only its own replica
+with it.  A replica whose worker is lost (killed by a pre-emption or an out-of-memory
+kill, crashed, its connection closed: :func:`lost_worker`) is not failed: the runner
+submits it again, first, to the next free worker (a local cluster's nanny restarts the
+dead one), and it continues from its last checkpoint (``checkpoint_every``) to the same
+bits as an undisturbed run.  This happens up to ``max_resumes`` (:data:`MAX_RESUMES`)
+times per replica and run; its entry counts them (``resumed``) and lists each loss
+(``lost_workers``).  A replica that keeps killing its worker is then marked failed.
+Where the replicas run (a local cluster, a scheduler, SLURM) is in
 :mod:`experiments.ensemble_cluster`.
+
+Each done replica's entry lists the segments of its run (``segments``: the first run and
+every resume or extension, each with its time span and the version and commit of the code
+that made it, :mod:`experiments.provenance`).
 
 While a replica runs it keeps a tiny status file, ``DIR/.status/seedNNNN.json``, with its
 simulated time (:mod:`experiments.replica_status`); the progress line
@@ -62,6 +73,15 @@ __all__ = ["EnsembleResult", "MANIFEST_NAME", "STATES", "align_numba_environment
 POLL_S = 1.0
 """How often the progress line rereads the running replicas' status files (wall seconds)."""
 
+MAX_RESUMES = 3
+"""How often one replica is resumed after losing its worker, in one run of the runner,
+before it is marked failed (``max_resumes``, ``--max-resumes``)."""
+
+LOST_WORKER_ERRORS = frozenset({"KilledWorker", "CommClosedError", "FatalCommClosedError",
+                                "CommError", "StreamClosedError"})
+"""The errors (by class name, so that no dask version's module layout matters) that a
+replica's future raises when its worker died or its connection was lost under it."""
+
 
 @dataclass
 class EnsembleResult:
@@ -72,6 +92,7 @@ class EnsembleResult:
     seeds: list[int]
     manifest: dict
     ran: list[int] = field(default_factory=list)       # replicas run this time
+    resumed: dict[int, int] = field(default_factory=dict)  # seed: resumes after lost workers
     skipped: list[int] = field(default_factory=list)   # already done before
     extended: list[int] = field(default_factory=list)  # done before, continued to t_end
     wall_time_s: float = 0.0
@@ -108,6 +129,12 @@ class EnsembleResult:
         return tally_line(counts, self.outcomes, len(self.seeds))
 
 
+def lost_worker(err: BaseException) -> bool:
+    """Whether ``err`` (raised by a replica's future) says its worker was lost, not that
+    the replica failed: a replica's own failures come back as entries, never raised."""
+    return any(kind.__name__ in LOST_WORKER_ERRORS for kind in type(err).__mro__)
+
+
 def _finished_within(ac, timeout: float) -> list:
     """The futures of ``ac`` that have finished, waiting up to ``timeout`` s for one
     (an empty list when none finished by then)."""
@@ -129,7 +156,8 @@ def _remove_stale_temporaries(out_dir: Path, names) -> None:
 
 def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=None,
                  scheduler=None, retry_failed=False, progress=True, checkpoint_every=None,
-                 replica_setup=None, keep_final_state=True) -> EnsembleResult:
+                 replica_setup=None, keep_final_state=True,
+                 max_resumes=MAX_RESUMES) -> EnsembleResult:
     """Run the replicas of ``scene`` for ``seeds`` into ``out_dir``; resume what is there.
 
     Parameters
@@ -156,6 +184,10 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         suite uses it to kill a worker in the middle of a replica.
     keep_final_state : world scenes: keep each replica's state at its end next to its
         file (``<replica>.nc.final.checkpoint``), so that a later ``t_end`` can extend it
+    max_resumes : how often one replica whose worker is lost (killed, crashed, its
+        connection closed) is submitted again in this run, continuing from its last
+        checkpoint (with ``checkpoint_every``; else from its start), before it is marked
+        failed (default :data:`MAX_RESUMES`; 0: mark it failed at once)
 
     Returns an :class:`EnsembleResult`; every seed's state is in ``result.manifest``.
     Bad arguments raise :class:`~gel_errors.ParameterError`; a failing replica does not
@@ -173,6 +205,9 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         if scheduler is not None:
             raise ParameterError("workers", workers,
                                  "not with a scheduler (the scheduler's workers are used)")
+    if (isinstance(max_resumes, bool) or not isinstance(max_resumes, (int, np.integer))
+            or max_resumes < 0):
+        raise ParameterError("max_resumes", max_resumes, "an integer >= 0")
     if replica_setup is not None and not callable(replica_setup):
         raise ParameterError("replica_setup", replica_setup,
                              "a callable taking the seed (run in each worker), or None")
@@ -201,10 +236,32 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         with folder_lock(out_dir):
             return _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end,
                                   workers, remote, retry_failed, progress, checkpoint_every,
-                                  replica_setup, ends, keep_final_state, world_scene)
+                                  replica_setup, ends, keep_final_state, world_scene,
+                                  int(max_resumes))
     finally:
         if remote is not None and remote[2]:
             remote[0].close()
+
+
+def _lost_or_failed(base: dict, err: Exception, last: dict | None, resumes: int,
+                    max_resumes: int) -> dict:
+    """The entry of a replica whose future raised ``err``: still ``"running"`` (to be
+    resumed) when its worker was lost and it has been resumed fewer than ``max_resumes``
+    times in this run, else ``"failed"``.  A lost worker is recorded in ``lost_workers``
+    (when, why, and the time the replica had reached by its status file)."""
+    error = {"error_type": type(err).__name__, "error": " ".join(str(err).split())[:500]}
+    if not lost_worker(err):
+        return {"state": "failed", **error, "finished": now()}
+    event = {"at": now(), "attempt": base.get("attempt"), **error}
+    if last is not None:
+        event.update(t=last["t"], pid=last.get("pid"), host=last.get("host"))
+    lost = list(base.get("lost_workers", [])) + [event]
+    if resumes < max_resumes:
+        return {"state": "running", "lost_workers": lost,
+                "resumed": base.get("resumed", 0) + 1}
+    return {"state": "failed", **error, "lost_workers": lost, "finished": now(),
+            "error": f"{error['error']} (its worker was lost {resumes + 1} times in this "
+                     f"run; resumed {resumes} times, max_resumes = {max_resumes})"}
 
 
 def _plan(manifest, seed_list, out_dir, end, old_end, retry_failed):
@@ -226,7 +283,7 @@ def _plan(manifest, seed_list, out_dir, end, old_end, retry_failed):
 
 def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end, workers,
                    remote, retry_failed, progress, checkpoint_every, replica_setup, ends,
-                   keep_final, world_scene):
+                   keep_final, world_scene, max_resumes):
     """The part of :func:`run_ensemble` that runs under the folder's lock."""
     from experiments import ensemble_extension as extension
 
@@ -293,7 +350,8 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
             manifest["seeds"][str(s)] = {
                 "state": "running", "file": out.name, "seed": s, "entropy": int(seq.entropy),
                 "spawn_key": list(seq.spawn_key), "attempt": previous.get("attempt", 0) + 1,
-                "submitted": now()}
+                "submitted": now(),  # the history of lost workers stays with the replica
+                **{k: previous[k] for k in ("resumed", "lost_workers") if k in previous}}
             if s in extended:
                 manifest["seeds"][str(s)]["extended_from"] = extension.replica_end(previous,
                                                                                   old_end)
@@ -307,34 +365,50 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
         def running() -> dict:
             return read_statuses(out_dir, keys.values()) if progress else {}
 
-        while pending and len(keys) < slots():
-            submit_one()
+        def top_up() -> bool:
+            """Submit pending replicas while a worker thread is free; whether any was."""
+            submitted = False
+            while pending and len(keys) < slots():
+                submit_one()
+                submitted = True
+            return submitted
+
+        top_up()
         write_manifest(out_dir, manifest)
         bar(counts_now(), result.outcomes)
 
-        while not ac.is_empty():
+        while pending or not ac.is_empty():
             finished = _finished_within(ac, POLL_S)
             if not finished:  # nothing finished: show where the running replicas are
+                if top_up():  # a worker came back (restarted after a loss)
+                    write_manifest(out_dir, manifest)
                 bar(counts_now(), result.outcomes, running=running())
             for future in finished:
                 s = keys.pop(future.key)
                 base = manifest["seeds"][str(s)]
+                last = read_statuses(out_dir, [s]).get(s)  # where it was, if it died
                 try:
                     if future.status == "cancelled":
                         raise RuntimeError("the task was cancelled (scheduler or client lost)")
                     entry = future.result()
                 except Exception as err:  # noqa: BLE001 - killed worker, lost connection, ...
-                    entry = {"state": "failed", "error_type": type(err).__name__,
-                             "error": str(err), "finished": now()}
                     _remove_stale_temporaries(out_dir, [base["file"]])
+                    entry = _lost_or_failed(base, err, last, result.resumed.get(s, 0),
+                                            max_resumes)
                 remove_status(status_path(out_dir, s))  # left by a worker that died under it
                 future.release()
                 manifest["seeds"][str(s)] = {**base, **entry}
-                result.ran.append(s)
-                while pending and len(keys) < slots():
-                    submit_one()
+                if entry["state"] == "running":  # its worker was lost: resume it, first
+                    result.resumed[s] = result.resumed.get(s, 0) + 1
+                    pending.appendleft(s)
+                    note = (f"seed {s} lost its worker, resuming "
+                            f"({result.resumed[s]}/{max_resumes})")
+                else:
+                    result.ran.append(s)
+                    note = f"seed {s} {entry['state']}"
+                top_up()
                 write_manifest(out_dir, manifest)
-                bar(counts_now(), result.outcomes, f"seed {s} {entry['state']}", running())
+                bar(counts_now(), result.outcomes, note, running())
     finally:
         bar.close()
         result.workers = n_asked or len(client.nthreads())

@@ -7,7 +7,9 @@ stops the others.  A replica with a checkpoint of a stopped attempt, or a final 
 (:mod:`experiments.ensemble_extension`), continues from it; otherwise a stale partial
 file of an earlier attempt is removed first.  Numba runs one thread per replica, and
 :func:`align_numba_environment` keeps a worker's environment from killing the replica
-on its first compilation.
+on its first compilation.  A done replica's entry lists the segments of its run: which
+version and commit of the code made each part of it, the first run and every resume or
+extension (:mod:`experiments.provenance`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import time as _time
 import traceback
 from pathlib import Path
 
+from experiments import provenance
 from experiments.ensemble_folder import now
 from experiments.replica_status import StatusWriter, status_path
 from gel_errors import StabilityError
@@ -93,7 +96,9 @@ def run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
         entry.update(state="done", stop_reason=str(ds.attrs.get("stop_reason", "")),
                      sim_wall_time_s=float(ds.attrs.get("wall_time_s", float("nan"))),
                      steps=int(ds.attrs.get("steps", -1)), end_time=float(t_end),
-                     final_state=final.name if final.is_file() else None)
+                     final_state=final.name if final.is_file() else None,
+                     segments=(provenance.from_attributes(ds.attrs)  # a world run's own
+                               or [provenance.segment(0.0, t_end, entry["started"])]))
         outcome = _classify(ds)
         if outcome is not None:
             entry["outcome"] = outcome

@@ -11,7 +11,9 @@ failed write (a full disk) loses no computing: ``--resume`` writes the output fr
 The checkpoint is removed once the output is written, or, when the run keeps its final
 state, renamed to ``<out>.final.checkpoint``: a resumed run with a larger end time then
 continues from there and writes the whole record again.  A run resumed from a final
-state keeps its new one too, so the final state never falls behind the output.
+state keeps its new one too, so the final state never falls behind the output.  Every
+checkpoint and the output record which code made each part of the run
+(:mod:`experiments.provenance`, the attribute ``segments``).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import os
 import sys
 import time as _time
 
+from experiments import provenance
 from experiments.progress import Progress
 from experiments.resume import require_reachable_end, require_same_run, run_identity
 from experiments.run_common import (before_first_step, finish, run_attributes,
@@ -43,12 +46,12 @@ def _start(about, source, quiet):
         world, run = build_world(about["scene"], about["seed"])
         recorder = RunRecorder(world, snapshot_every=run.get("snapshot_every"),
                                frame_every=check_interval(run, "frame_every"))
-        return world, recorder, dict(run, t_end=t_end), 0.0, {}, identity
+        return world, recorder, dict(run, t_end=t_end), 0.0, {"_segments": None}, identity
     world, recorder, meta = load_checkpoint(source)
     require_same_run(source, meta.get("identity"), identity)
     require_reachable_end(t_end, world.time)
     first_end = float(meta["run"].get("t_end", 100.0))
-    extra = {"resumed_at_t": world.time}
+    extra = {"resumed_at_t": world.time, "_segments": meta.get("segments")}
     if first_end != t_end:
         extra["t_end_changed"] = f"started with t_end = {first_end:g}, resumed to {t_end:g}"
     if not quiet:
@@ -69,6 +72,10 @@ def run_world(about, out, quiet, checkpoint_every, source=None, observer=None,
 
     world, recorder, run, wall_before, extra, identity = _start(about, source, quiet)
     t_end = run["t_end"]
+    earlier, t_first, started = extra.pop("_segments"), world.time, provenance.now()
+
+    def segments(w):  # the code that made each part of the run, up to w.time
+        return provenance.continued(earlier, t_first, w.time, started)
 
     def make_recorder():
         return RunRecorder(world, snapshot_every=run.get("snapshot_every"),
@@ -79,7 +86,7 @@ def run_world(about, out, quiet, checkpoint_every, source=None, observer=None,
 
     def save(w):
         ckpt_module.save_checkpoint(ckpt, w, recorder, {
-            "run": run, "identity": identity,
+            "run": run, "identity": identity, "segments": segments(w),
             "wall": wall_before + _time.perf_counter() - start})
 
     stop_reason, error, saved, signum = "t_end reached", None, None, None
@@ -105,6 +112,7 @@ def run_world(about, out, quiet, checkpoint_every, source=None, observer=None,
             stop_reason = stop_reason_for(signum, world.time)
         if (checkpoint_every or keep_final) and error is None:  # before the file that may fail
             saved = _final_checkpoint(save, world, ckpt)
+        extra["segments"] = provenance.to_attribute(segments(world))
         attrs = run_attributes(world, about, wall_before + _time.perf_counter() - start,
                                stop_reason, extra)
         ds, groups = recorder.datasets(attrs)

@@ -106,8 +106,9 @@ def test_open_ensemble_has_one_lazy_entry_per_finished_seed(ensemble4):
 def test_killed_worker_fails_only_its_replica_and_a_retry_completes_it(ensemble4, tmp_path):
     out = tmp_path / "faulty"
     # the runner's own local cluster here; the other fault tests share one
+    # seed 2's worker dies writing; with max_resumes=0 the runner does not resume it
     result = run_ensemble(SCENE, "0:4", out, overrides=OVERRIDES, workers=2, progress=False,
-                          replica_setup=DieWhileWriting(2))  # seed 2's worker dies writing
+                          replica_setup=DieWhileWriting(2), max_resumes=0)
     assert _states(out) == {0: "done", 1: "done", 2: "failed", 3: "done"}
     entry = read_manifest(out)["seeds"]["2"]
     assert entry["error_type"] in ("KilledWorker", "CommError")
@@ -156,6 +157,7 @@ def test_numerical_stop_is_recorded_as_failed_with_the_check_name(cluster, tmp_p
         entry = manifest["seeds"][str(s)]
         assert entry["state"] == "failed" and entry["error_type"] == "StabilityError"
         assert entry["check"] == "dt_above_reaction_limit"
+        assert entry["attempt"] == 1 and "resumed" not in entry  # a failure, not a loss
         assert "dt_above_reaction_limit" in entry["stop_reason"]
         with xr.open_dataset(out / entry["partial_file"]) as partial:  # kept, readable
             assert "failed check" in partial.attrs["stop_reason"]

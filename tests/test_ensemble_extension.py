@@ -74,6 +74,9 @@ def test_an_extended_ensemble_holds_the_bits_of_one_long_run(short, straight, tm
             np.testing.assert_array_equal(a.time.values, b.time.values)
             assert float(a.time[-1]) == 3.0
             assert a.attrs["t_end_changed"] == "started with t_end = 1.5, resumed to 3"
+        # the first run and the extension, each with the code that made it
+        assert [(g["t_start"], g["t_end"]) for g in entry["segments"]] == [(0, 1.5), (1.5, 3)]
+        assert all(g["version"] and "commit" in g for g in entry["segments"])
     assert not list(out.glob(".*.tmp"))
 
     # the same command again: everything is done, nothing is rewritten
