@@ -84,14 +84,7 @@ def _cmd_ensemble(args) -> int:
     from gel_errors import ParameterError
 
     scene, seeds, out, overrides = _ensemble_target(args)
-    workers = None
-    if args.workers is not None:
-        try:
-            workers = int(args.workers)
-        except ValueError:
-            raise ParameterError("--workers", args.workers, "an integer >= 1") from None
-        if workers < 1:
-            raise ParameterError("--workers", args.workers, "an integer >= 1")
+    workers = _workers(args.workers)
     where = f"scheduler {args.scheduler}" if args.scheduler else f"{workers or 2} local workers"
     print(f"chemotaxis ensemble: scene {scene!r}, {len(seeds)} seeds "
           f"({seeds[0]}..{seeds[-1]}), {where}")
@@ -118,6 +111,54 @@ def _cmd_ensemble(args) -> int:
         print("  (rerun with --retry-failed to retry the failed seeds)")
     print(f"  files: {Path(out).resolve()}  (manifest.json; open all finished replicas "
           f"with experiments.ensemble.open_ensemble)")
+    return 1 if result.failed else 0
+
+
+def _workers(text):
+    """``--workers`` as an int >= 1 (None: not given)."""
+    from gel_errors import ParameterError
+
+    if text is None:
+        return None
+    try:
+        workers = int(text)
+    except ValueError:
+        raise ParameterError("--workers", text, "an integer >= 1") from None
+    if workers < 1:
+        raise ParameterError("--workers", text, "an integer >= 1")
+    return workers
+
+
+def _cmd_screen(args) -> int:
+    """Run, resume or extend every point of a screen file, then write its regime table;
+    exit 0 when every replica of every point is done, 1 when some failed."""
+    from experiments.screen import run_screen
+
+    print(f"chemotaxis screen: {args.file} into {args.out}")
+    try:
+        result = run_screen(args.file, args.out, t_end=args.t_end,
+                            workers=_workers(args.workers), scheduler=args.scheduler,
+                            checkpoint_every=args.checkpoint_every,
+                            retry_failed=args.retry_failed,
+                            max_resumes=_max_resumes(args.max_resumes),
+                            progress=not args.quiet, figure=not args.no_figure, echo=print)
+    except KeyboardInterrupt:
+        print(f"chemotaxis: interrupted: finished replicas are kept in {args.out}, running "
+              "ones keep their last checkpoint; the same command resumes", file=sys.stderr)
+        return 130
+    for name, ensemble in result.ensembles.items():
+        resumed = sum(ensemble.resumed.values())
+        print(f"  {name}: {ensemble.tally()}; ran {len(ensemble.ran)} "
+              f"({len(ensemble.extended)} extended), skipped {len(ensemble.skipped)}"
+              + (f", {resumed} resume(s) after lost workers" if resumed else ""))
+    print()
+    print(result.table)
+    print()
+    for name, seeds in result.failed.items():
+        print(f"  {name}: seeds {', '.join(map(str, seeds))} failed (see "
+              f"{Path(args.out) / name / 'manifest.json'}; --retry-failed reruns them)")
+    shown = [str(p) for p in (result.table_path, result.figure_path) if p is not None]
+    print(f"  table and figure: {', '.join(shown)}")
     return 1 if result.failed else 0
 
 
@@ -282,6 +323,29 @@ def build_parser() -> argparse.ArgumentParser:
                           "last checkpoint up to N times before marking it failed (default 3)")
     ens.add_argument("--quiet", action="store_true", help="no progress line")
     ens.set_defaults(func=_cmd_ensemble)
+    scr = sub.add_parser("screen", help="run every point of a screen file as a resumable "
+                         "ensemble, then write the regime table and figure")
+    scr.add_argument("file", help="screen file (.toml): a scene, its seeds and its points "
+                     "(docs/guide/ensembles.md, \"Screens\")")
+    scr.add_argument("--out", required=True,
+                     help="folder of the screen: one ensemble folder per point, screen.json, "
+                          "regime_table.md, regime_R.png")
+    scr.add_argument("--t-end", type=float, default=None, metavar="T",
+                     help="end time in T0 of every replica, overriding the file's; a later "
+                          "one extends a finished screen")
+    scr.add_argument("--workers", default=None, metavar="N",
+                     help="worker processes of the local cluster (default: the file's, else 2)")
+    scr.add_argument("--scheduler", default=None, metavar="ADDR",
+                     help="submit to an existing dask scheduler, e.g. tcp://host:8786")
+    scr.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
+                     help="checkpoint each replica every T of simulated time (default: the "
+                          "file's)")
+    scr.add_argument("--retry-failed", action="store_true", help="rerun seeds marked failed")
+    scr.add_argument("--max-resumes", default=None, metavar="N",
+                     help="resume a replica whose worker is lost up to N times (default 3)")
+    scr.add_argument("--no-figure", action="store_true", help="write the table only")
+    scr.add_argument("--quiet", action="store_true", help="no progress line")
+    scr.set_defaults(func=_cmd_screen)
     accuracy = sub.add_parser("accuracy", help="error against run time for each integrator")
     accuracy.add_argument("scene", nargs="?", default="bz-gel",
                           help="scene to measure (default bz-gel)")

@@ -1,19 +1,8 @@
-"""The regime map of a screen of four-gel ensembles: one row per point (issue 26, item 3).
+"""The regime map of a screen of four-gel ensembles, one row per point (issue 26, item 3):
+the command line of :mod:`analysis.screen_table`, which computes it.
 
-Each point is an ensemble folder (its replicas as netCDF files).  Per replica, from the
-recorded centroids and surface gaps:
-
-* ``R``: the mean distance of the gels' centroids to their common centre (xy), at the start
-  and over the last 500 T0;
-* the gathering speed ``dR/dt``, fitted over the first 1000 T0 and over the whole run;
-* the ring's state in the last window (:func:`analysis.ring_timeline.ring_state`: ``P``
-  touching and turning, ``S`` touching and still, ``r`` turning apart, ``.`` neither);
-* a closed contact assembly: every neighbour pair of the ring closer than 0.5 L0 in at
-  least half of the records of the last window;
-* the cost: wall seconds per 1000 T0 of one replica (the run's ``wall_time_s``).
-
-Prints a Markdown table (means over the point's replicas, states and assemblies counted) and
-draws R against time, one panel per point.  Reads datasets only.
+Prints the Markdown table and, with ``--figure``, draws R against time, one panel per
+point (``chemotaxis screen`` writes the same for a screen it ran).
 
     python -m studies.screen_table DIR [DIR ...] [--window 2000] [--figure PATH]
 """
@@ -23,92 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-import xarray as xr
-
-from analysis.ring import ring_neighbours
-from analysis.ring_timeline import ring_state
-
-CLOSED_GAP = 0.5       # L0: a pair this close touches in a closed assembly
-CLOSED_FRACTION = 0.5  # of the last window's records
-
-
-def radius(ds):
-    c = np.asarray(ds["centroid"].transpose("time", "gel", "axis").values[:, :, :2], dtype=float)
-    return np.linalg.norm(c - c.mean(axis=1, keepdims=True), axis=2).mean(axis=1)
-
-
-def closed_assembly(ds, window):
-    """True when every neighbour pair is within CLOSED_GAP in CLOSED_FRACTION of the last
-    ``window`` T0's records."""
-    t = ds["time"].values
-    late = t >= t[-1] - window
-    gap = np.asarray(ds["surface_gap"].transpose("time", "gel", "gel_other").values[late],
-                     dtype=float)
-    for i, j in ring_neighbours(ds):
-        pair = np.fmin(gap[:, i, j], gap[:, j, i])
-        if np.mean(pair < CLOSED_GAP) < CLOSED_FRACTION:
-            return False
-    return True
-
-
-def replica_row(ds, window):
-    t = ds["time"].values.astype(float)
-    r = radius(ds)
-    early = t <= t[0] + 1000.0
-    last = t >= t[-1] - 500.0
-    wall = float(ds.attrs.get("wall_time_s", np.nan))
-    return {"R0": float(r[0]), "R_end": float(r[last].mean()),
-            "speed_early": float(np.polyfit(t[early], r[early], 1)[0]),
-            "speed_all": float(np.polyfit(t, r, 1)[0]),
-            "state": ring_state(ds.sel(time=slice(t[-1] - window, None))),
-            "closed": closed_assembly(ds, window),
-            "wall_per_1000": 1000.0 * wall / float(t[-1] - t[0]),
-            "t_end": float(t[-1])}
-
-
-def point_rows(folder, window):
-    files = sorted(Path(folder).glob("*.nc"))
-    rows = []
-    for f in files:
-        with xr.open_dataset(f) as ds:
-            rows.append(replica_row(ds.load(), window))
-    return rows
-
-
-def table(points, window):
-    lines = ["| point | replicas | T0 | R start -> last 500 T0 [L0] | dR/dt first 1000 T0 | "
-             "dR/dt whole run [L0/T0] | last-window states | closed assemblies | "
-             "wall s per 1000 T0 per replica |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for name, rows in points:
-        if not rows:
-            lines.append(f"| {name} | 0 | | | | | | | |")
-            continue
-
-        def mean(key):
-            return float(np.mean([r[key] for r in rows]))
-        states = "".join(r["state"] for r in rows)
-        lines.append(f"| {name} | {len(rows)} | {min(r['t_end'] for r in rows):.0f} | "
-                     f"{mean('R0'):.2f} -> {mean('R_end'):.2f} | {mean('speed_early'):+.1e} | "
-                     f"{mean('speed_all'):+.1e} | {states} | "
-                     f"{sum(r['closed'] for r in rows)} | {mean('wall_per_1000'):.0f} |")
-    return "\n".join(lines)
-
-
-def plot(folders, path):
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=(2.6 * len(folders), 2.6))
-    axes = fig.subplots(1, len(folders), squeeze=False)[0]
-    for ax, folder in zip(axes, folders):
-        for f in sorted(Path(folder).glob("*.nc")):
-            with xr.open_dataset(f) as ds:
-                ax.plot(ds["time"].values, radius(ds.load()), lw=0.8)
-        ax.set_title(Path(folder).name, fontsize=8)
-        ax.set_xlabel("t [T0]", fontsize=8)
-    axes[0].set_ylabel("R [L0]", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+from analysis.screen_table import (CLOSED_FRACTION, CLOSED_GAP, closed_assembly,  # noqa: F401
+                                   plot, point_rows, radius, replica_row, table)
 
 
 def main(argv=None):
