@@ -35,7 +35,8 @@ dask-jobqueue``), in a script or notebook on the login node::
 or keep the cluster running (``print(cluster.scheduler_address)``) and submit from the
 command line: ``chemotaxis ensemble four-square --seeds 0:256 --out runs/four-square
 --scheduler tcp://10.0.0.5:8786``.  A job that hits its wall time kills its worker; the
-replica on it is marked failed and ``--retry-failed`` reruns it.
+replica on it is submitted again to another worker and continues from its last checkpoint
+(up to ``--max-resumes`` times, see :mod:`experiments.ensemble`).
 """
 
 from __future__ import annotations
