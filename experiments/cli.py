@@ -81,8 +81,6 @@ def _cmd_ensemble(args) -> int:
     """Run, resume or extend an ensemble; exit 0 when every seed is done, 1 when some failed."""
     from experiments.ensemble import run_ensemble
 
-    from gel_errors import ParameterError
-
     scene, seeds, out, overrides = _ensemble_target(args)
     workers = _workers(args.workers)
     where = f"scheduler {args.scheduler}" if args.scheduler else f"{workers or 2} local workers"

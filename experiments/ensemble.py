@@ -352,9 +352,11 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
                 "spawn_key": list(seq.spawn_key), "attempt": previous.get("attempt", 0) + 1,
                 "submitted": now(),  # the history of lost workers stays with the replica
                 **{k: previous[k] for k in ("resumed", "lost_workers") if k in previous}}
-            if s in extended:
-                manifest["seeds"][str(s)]["extended_from"] = extension.replica_end(previous,
-                                                                                  old_end)
+            if s in extended:  # (a replica resumed after a lost worker keeps its own)
+                manifest["seeds"][str(s)]["extended_from"] = (
+                    previous["extended_from"] if previous.get("state") == "running"
+                    and "extended_from" in previous else extension.replica_end(previous,
+                                                                               old_end))
             future = client.submit(run_replica, scene, s, overrides, str(out), end,
                                    checkpoint_every, replica_setup, keep_final,
                                    key=f"{name}-seed{s:04d}-{uuid.uuid4().hex[:8]}",

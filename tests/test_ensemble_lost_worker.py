@@ -58,7 +58,7 @@ class WorkerKiller(threading.Thread):
         deadline = time.monotonic() + self.timeout
         while not self.done.is_set() and time.monotonic() < deadline:
             status = read_statuses(self.out, [self.seed]).get(self.seed)
-            if (status is not None and checkpoint.exists() and status["t"] < T_END - 4
+            if (status is not None and checkpoint.exists() and status["t"] < T_END / 2
                     and _ours(status["pid"])):
                 os.kill(status["pid"], signal.SIGKILL)
                 self.killed = (status["pid"], status["t"])

@@ -9,7 +9,6 @@ to t = 3 T0 and extended to 4 T0, on one local worker.
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 import xarray as xr
 
