@@ -28,7 +28,16 @@ import os
 import subprocess
 from pathlib import Path
 
-SOURCE_ROOT = Path(__file__).resolve().parents[1]
+def _source_root() -> Path:
+    """The folder holding this module's top-level package (``experiments/``), however
+    deep in it this module sits."""
+    import importlib
+
+    top = importlib.import_module(__name__.split(".")[0])
+    return Path(top.__file__).resolve().parent.parent
+
+
+SOURCE_ROOT = _source_root()
 """The source tree this code was imported from (the folder holding ``experiments/``)."""
 
 GIT_TIMEOUT_S = 10.0
