@@ -53,7 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import ensemble_cluster
+from experiments import ensemble_cluster, provenance
 from experiments.ensemble_folder import (MANIFEST_NAME, MANIFEST_VERSION, STATES,
                                          check_same_ensemble, finished_seeds, manifest_path,
                                          now, open_ensemble, parse_seeds, read_manifest,
@@ -296,7 +296,8 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
                     "end_time": end, "scene_argument": str(scene), "scene_toml": scene_text,
                     "seed_sequence": "numpy.random.SeedSequence(seed) per replica; "
                                      "entropy == seed for integer seeds",
-                    "created": now(), "seeds": {}}
+                    "created": now(), "created_by": dict(provenance.code_identity()),
+                    "seeds": {}}
     else:
         check_same_ensemble(manifest, config, out_dir)
         if t_end is None:  # without --t-end, a folder runs to its own end
@@ -313,8 +314,9 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
     if not to_run:  # everything done (or failed and not retried): touch nothing
         return result
     if end > old_end + extension.TOLERANCE:
-        manifest.setdefault("extensions", []).append(
-            {"from_end_time": old_end, "to_end_time": end, "at": now()})
+        manifest.setdefault("extensions", []).append(  # and the runner's code
+            {"from_end_time": old_end, "to_end_time": end, "at": now(),
+             **provenance.code_identity()})
     if t_end is not None:
         manifest["t_end"] = t_end
     manifest["end_time"] = end

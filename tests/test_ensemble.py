@@ -228,7 +228,9 @@ def test_a_replica_killed_after_a_checkpoint_resumes_to_the_same_data(cluster, e
                                                                       tmp_path):
     out = tmp_path / "ckpt"
     options = dict(overrides=OVERRIDES, scheduler=cluster, progress=False, checkpoint_every=1.0)
-    run_ensemble(SCENE, [1, 2], out, replica_setup=DieAfterCheckpoint(2), **options)
+    # without resumes after a lost worker (tests/test_ensemble_lost_worker.py has those)
+    run_ensemble(SCENE, [1, 2], out, replica_setup=DieAfterCheckpoint(2), max_resumes=0,
+                 **options)
     assert _states(out) == {1: "done", 2: "failed"}
     assert (out / f"{SCENE}-seed0002.nc.checkpoint").exists()
     run_ensemble(SCENE, [1, 2], out, retry_failed=True, **options)

@@ -62,6 +62,7 @@ def test_an_extended_ensemble_holds_the_bits_of_one_long_run(short, straight, tm
     manifest = read_manifest(out)
     assert manifest["end_time"] == 3.0 and manifest["seeds"]["0"]["extended_from"] == 1.5
     assert [e["from_end_time"] for e in manifest["extensions"]] == [1.5]
+    assert "version" in manifest["extensions"][0] and "commit" in manifest["extensions"][0]
     for s, name in enumerate(NAMES):
         entry = manifest["seeds"][str(s)]
         assert entry["state"] == "done" and entry["end_time"] == 3.0

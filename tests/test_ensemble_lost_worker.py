@@ -115,7 +115,9 @@ def test_a_killed_worker_is_resumed_from_its_checkpoint_to_the_same_bits(undistu
 
 def test_every_replica_records_the_version_and_commit_of_its_segment(undisturbed):
     identity = provenance.code_identity()
-    for entry in read_manifest(undisturbed)["seeds"].values():
+    manifest = read_manifest(undisturbed)
+    assert manifest["created_by"] == identity  # the runner's own
+    for entry in manifest["seeds"].values():
         [segment] = entry["segments"]
         assert segment["version"] == identity["version"]
         assert segment["commit"] == identity["commit"]
