@@ -5,8 +5,8 @@ It stacks the arrays of all gels (node positions and velocities, the derived geo
 U and W, contact forces, the exchange stencils) and rebinds each gel's, chemistry's and
 world slot's arrays as *views* into the stacks, so every gel keeps its own arrays and API
 (the recorder, the detailed checks and the limits read them), while the world calls one
-kernel per part for all gels: :func:`batch_velocity` (geometry, pressure, F1 + F2 +
-contact, mobility and the floor), :func:`batch_exchange` (probes, fluxes, spread to the
+kernel per part for all gels: :func:`chemotaxis.batch_mechanics.batch_mechanics` (geometry,
+pressure, F1 + F2 + contact, mobility and the floor; full or force-only), :func:`batch_exchange` (probes, fluxes, spread to the
 grid), :func:`batch_chemistry` (transport and reaction with the budget terms),
 :func:`batch_handover`, :func:`batch_state_ok`, :func:`gel_amounts`, and the power
 iterations of the mechanical limits in lockstep (:func:`gels.checks.mechanical_rates`).
@@ -14,8 +14,8 @@ iterations of the mechanical limits in lockstep (:func:`gels.checks.mechanical_r
 The topology is renumbered once into the stacks (element nodes, incidence, face
 neighbours, surface rows point into the stacked arrays).  Each batch kernel loops over
 the gels and, within a gel, calls the per-element (per-node, per-face) functions that
-the lone gel uses too (:func:`gels.mechanics.element_range`,
-:func:`gels.mechanics.gather_one`, :func:`gels.transport.transport_one`,
+the lone gel uses too (the pieces of :func:`gels.mechanics.element_one`,
+:func:`gels.transport.transport_one`,
 :func:`gels.bz_reaction.react_element`, :func:`chemotaxis.exchange.probe_stencils`,
 :func:`chemotaxis.exchange.solution_fluxes`), so every formula is written once.  The
 kernels with a loop over gels run it in parallel (``prange``; each gel's arrays are
@@ -38,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from chemotaxis.batch_mechanics import batch_mechanics
 from chemotaxis.exchange import (STATUS_BLOCKED, probe_stencils, solution_fluxes,
                                  spread_to_grid)
 from gels.bz import BZChemistry
@@ -46,7 +47,6 @@ from gels.checks import mechanical_rates, start_vector
 from chemotaxis.occupancy import nearest_element
 from gels.bz_reaction import IMPLICIT_MAX_ITER, amounts_state_ok, implicit_stage_1, react_element
 from gel_errors import ParameterError
-from gels.mechanics import element_range, gather_one
 from gels.transport import transport_one
 
 FLOOR_FREE, FLOOR_Z, FLOOR_ANCHORED = 0, 1, 2
@@ -61,42 +61,6 @@ def gel_amounts(amount, element_start):
     for g in range(element_start.shape[0] - 1):
         total += amount[element_start[g]:element_start[g + 1]].sum()
     return total
-
-
-@njit(cache=True, parallel=True)
-def batch_velocity(node_start, element_start, node_positions, element_nodes, W, pi_factor,
-                   pi_power, chi0, chi1, c0v0, phi0, lambda0, node_element_start, node_element,
-                   node_element_local, extra_force, floor_mode, face_area_vectors,
-                   element_volume, element_centroid, element_phi, element_pressure,
-                   element_min_jacobian, node_contrib, node_velocity):
-    """:meth:`gels.Gel.compute_velocity` of every gel (BZ interaction, no filaments).
-
-    Stacked arrays in one numbering: nodes of gel g in rows
-    ``node_start[g]:node_start[g+1]``, elements in ``element_start[g]:...``;
-    ``element_nodes`` and the CSR incidence point into the stacks.
-    ``pi_c = W * pi_factor[g]`` with power ``pi_power`` (``chi* W / phi0`` and 2 for BZ).
-    ``extra_force (N, 3)`` or ``(0, 3)``; ``floor_mode`` per node: 0 free, 1 zero z
-    velocity, 2 anchored.
-
-    Equation: docs/model.md, "Forces", "Mobility and node motion".
-    """
-    has_extra = extra_force.shape[0] > 0
-    for g in prange(node_start.shape[0] - 1):
-        element_range(node_positions, element_nodes, element_start[g], element_start[g + 1],
-                      W, pi_factor[g], pi_power, chi0[g], chi1[g], c0v0[g], phi0[g],
-                      face_area_vectors, element_volume, element_centroid, element_phi,
-                      element_pressure, element_min_jacobian, node_contrib)
-        for n in range(node_start[g], node_start[g + 1]):
-            gather_one(node_element_start, node_element, node_element_local, node_contrib,
-                       element_phi, extra_force, has_extra, True, lambda0[g], phi0[g],
-                       node_velocity, n)
-            mode = floor_mode[n]
-            if mode == 2:
-                node_velocity[n, 0] = 0.0
-                node_velocity[n, 1] = 0.0
-                node_velocity[n, 2] = 0.0
-            elif mode == 1:
-                node_velocity[n, 2] = 0.0
 
 
 @njit(cache=True)
@@ -306,7 +270,7 @@ def _offsets(counts):
 
 
 def require_batchable(gels) -> None:
-    """Refuse gels that :func:`batch_velocity` cannot step (only plain BZ, no filaments)."""
+    """Refuse gels that the batch kernels cannot step (only plain BZ, no filaments)."""
     for i, g in enumerate(gels):
         if g.filaments is not None or type(g.chemistry) is not BZChemistry:
             raise ParameterError(f"gels[{i}]", f"{type(g.chemistry).__name__} gel"
@@ -321,6 +285,8 @@ class GelBatch:
     ``slots`` are the world's per-gel work records (:class:`chemotaxis.world.GelSlot`);
     their contact forces and exchange arrays are stacked too.
     """
+
+    node_force = node_phi = None  # work arrays of the mechanics pass (made on first use)
 
     def __init__(self, slots):
         self.slots = list(slots)
@@ -455,26 +421,43 @@ class GelBatch:
 
     # -- the parts of a step -------------------------------------------------------------
     def velocity(self, with_extra):
-        """Every gel's :meth:`gels.Gel.compute_velocity`."""
-        batch_velocity(self.node_start, self.element_start, self.node_positions, self.element_nodes, self.W,
-                       self.pi_factor, 2, self.chi0, self.chi1, self.c0v0, self.phi0,
-                       self.lambda0, self.node_element_start, self.node_element,
-                       self.node_element_local,
-                       self.extra_force if with_extra else _NO_FORCE, self.floor_mode,
-                       self.face_area_vectors, self.element_volume, self.element_centroid,
-                       self.element_phi, self.element_pressure, self.element_min_jacobian,
-                       self.node_contrib, self.node_velocity)
+        """Every gel's :meth:`gels.Gel.compute_velocity` with the full geometry
+        (:func:`chemotaxis.batch_mechanics.batch_mechanics`)."""
+        self._mechanics(with_extra, True)
         for g in self.gels:
             g.geometry_current = True
 
+    def forces_only(self, with_extra):
+        """The node velocities of the current positions and W, force-only: the face
+        vectors, centroids and corner Jacobians stay those of the last full pass
+        (:meth:`velocity`), so the gels' geometry is marked stale."""
+        self._mechanics(with_extra, False)
+        for g in self.gels:
+            g.geometry_current = False
+
+    def _mechanics(self, with_extra, full):
+        n = int(self.node_start[-1])
+        if self.node_force is None or self.node_force.shape[0] != n:  # a batch from before
+            self.node_force = np.zeros((n, 3))
+            self.node_phi = np.zeros(n)
+        batch_mechanics(self.node_start, self.element_start, self.node_positions,
+                        self.element_nodes, self.W, self.pi_factor, 2, self.chi0, self.chi1,
+                        self.c0v0, self.phi0, self.lambda0, self.node_element_start,
+                        self.extra_force if with_extra else _NO_FORCE, self.floor_mode, full,
+                        self.face_area_vectors, self.element_volume, self.element_centroid,
+                        self.element_phi, self.element_pressure, self.element_min_jacobian,
+                        self.node_force, self.node_phi, self.node_velocity)
+
     def mechanical_rates(self, with_extra, seed=0):
-        """:func:`gels.checks.mechanical_rates` of every gel, one batched velocity per
-        evaluation; leaves the velocities of the current positions computed."""
+        """:func:`gels.checks.mechanical_rates` of every gel, one force-only pass per
+        evaluation; leaves the full state (:meth:`velocity`) of the current positions."""
         def evaluate():
-            self.velocity(with_extra)
+            self.forces_only(with_extra)
             return self.node_velocity
-        return mechanical_rates(self.node_positions, self.node_start,
-                                [start_vector(g, seed) for g in self.gels], evaluate)
+        rates = mechanical_rates(self.node_positions, self.node_start,
+                                 [start_vector(g, seed) for g in self.gels], evaluate)
+        self.velocity(with_extra)
+        return rates
 
     def move(self, h):
         """``r += h v`` for every gel (:meth:`gels.Gel.move_nodes`)."""

@@ -192,9 +192,11 @@ def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cuto
 
     pos_a (na, 3), points (np,) node indices into pos_a, pos_b (nb, 3), tris_b (nt, 3)
     int64, box_b (6,) B's bounding box (lo, hi), tri_box_b (nt, 6) the triangles' boxes
-    (:func:`triangle_boxes`), force_a (na, 3) and force_b (nb, 3) accumulate.  ``pair_stats`` (2,) float64
-    gets ``+= (active pairs, energy)``: the pairs within r_c of B's surface, the energy of
-    :func:`pair_force` (module docstring; docs/model.md, "Contact").  Serial scatter.
+    (:func:`triangle_boxes`), force_a (na, 3) and force_b (nb, 3) accumulate.  ``pair_stats`` (2,) or
+    (3,) float64 gets ``+= (active pairs, energy)``: the pairs within r_c of B's surface, the
+    energy of :func:`pair_force` (module docstring; docs/model.md, "Contact"); a third entry
+    is lowered to the smallest point-surface distance found within the search's reach
+    (``cutoff``, or ``cutoff + width`` with the well).  Serial scatter.
     """
     reach = cutoff + width if depth > 0.0 else cutoff
     cutoff_core = cutoff
@@ -302,6 +304,7 @@ def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cuto
     # narrow phase: each point against the triangles of its cell
     n_pairs = 0
     energy = 0.0
+    nearest = np.inf  # the smallest point-surface distance found within the reach
     for i in range(nc):
         n = cand[i]
         px = pos_a[n, 0]
@@ -338,6 +341,8 @@ def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cuto
                 bwc = wc
         if best_t < 0:
             continue
+        if best_s < nearest:
+            nearest = best_s
         f, e = pair_force(best_s, cutoff_core, stiffness, depth, width)
         energy += e
         if best_s < cutoff_core:
@@ -362,6 +367,8 @@ def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cuto
         force_b[v2, 2] -= bwc * fz
     pair_stats[0] += n_pairs
     pair_stats[1] += energy
+    if pair_stats.shape[0] > 2 and nearest < pair_stats[2]:
+        pair_stats[2] = nearest
 
 
 @njit(cache=True)
@@ -431,6 +438,9 @@ class Contact:
     #: a contact pickled before the adhesive well existed has none
     adhesion_depth = 0.0
     adhesion_range = 1.0
+    #: the smallest node-surface distance between gels of the last :meth:`forces`, within
+    #: :attr:`reach` (inf: none that near; None: no forces computed yet)
+    last_nearest = None
 
     def __init__(self, box, cutoff: float = DEFAULT_CUTOFF, stiffness: float = DEFAULT_STIFFNESS,
                  walls: bool = True, ceiling: bool = False, adhesion_depth: float = 0.0,
@@ -461,7 +471,7 @@ class Contact:
         self.ceiling = bool(ceiling)
         self._lo = np.zeros(3)
         self._hi = np.array(self.box, dtype=np.float64)
-        self._stats = np.zeros(2)
+        self._stats = np.zeros(3)
         self.last_gel_pairs = 0
         self.last_wall_contacts = 0
         self.last_energy = 0.0
@@ -474,6 +484,18 @@ class Contact:
         eigenvalue (module docstring; the well's curvature is at most 4 depth / width^2)."""
         return K_EFF_FACTOR * (self.stiffness + 4.0 * self.adhesion_depth
                                / self.adhesion_range ** 2)
+
+    @property
+    def reach(self) -> float:
+        """How far from another gel's surface a node feels a force: the cutoff, plus the
+        well's width when there is a well (the search of :meth:`forces` reaches as far)."""
+        return self.cutoff + (self.adhesion_range if self.adhesion_depth > 0.0 else 0.0)
+
+    def well_rate(self, max_mobility: float) -> float:
+        """``M_max 4.5 (4 depth / width^2)``: the part of :meth:`rate` that the adhesive well
+        alone adds, for nodes within its width but outside the repulsive core."""
+        m = _positive("max_mobility", max_mobility)
+        return m * K_EFF_FACTOR * 4.0 * self.adhesion_depth / self.adhesion_range ** 2
 
     def rate(self, max_mobility: float) -> float:
         """``M_max k_eff`` (1/time): add it to the gel's own rate for the joint step limit."""
@@ -497,6 +519,8 @@ class Contact:
         Deterministic and independent of the thread count.
         """
         stats = self._stats
+        if stats.shape[0] < 3:  # a contact pickled before the nearest distance was kept
+            stats = self._stats = np.zeros(3)
         n_gel, close_work = contact_forces(
             positions, node_start, triangles, triangle_start, surface, surface_start,
             float(self.cutoff), float(self.stiffness), self.walls, self.ceiling, self._lo,
@@ -504,11 +528,13 @@ class Contact:
         if node_start.shape[0] - 1 < 2 and not (self.walls or self.ceiling):
             self.last_gel_pairs = self.last_wall_contacts = self.last_close_work = 0
             self.last_energy = 0.0
+            self.last_nearest = math.inf
             return 0
         self.last_gel_pairs = int(n_gel)
         self.last_close_work = int(close_work)
         self.last_wall_contacts = int(stats[0]) - int(n_gel)
         self.last_energy = float(stats[1])
+        self.last_nearest = float(stats[2])
         return int(stats[0])
 
 
@@ -521,13 +547,16 @@ def contact_forces(positions, node_start, triangles, triangle_start, surface,
     The layout of :meth:`Contact.forces`.  Gel pairs whose bounding boxes (grown by the
     cutoff) overlap search each other's surfaces: each surface node of one against the
     triangles of the other (:func:`_points_against_surface`), then every gel near a wall
-    against it (:func:`_wall_forces`).  ``stats`` (2,) receives the contact count and
-    the energy.  Returns ``(gel contacts, close work)``.
+    against it (:func:`_wall_forces`).  ``stats`` (3,) receives the contact count, the
+    energy and the smallest node-surface distance between gels within the search's reach
+    (inf when none is that near).  Returns ``(gel contacts, close work)``.
     """
     n_gels = node_start.shape[0] - 1
     out[...] = 0.0
     stats[0] = 0.0
     stats[1] = 0.0
+    if stats.shape[0] > 2:
+        stats[2] = np.inf
     rc = cutoff + width if depth > 0.0 else cutoff  # the broad phase's reach
     boxes = np.empty((n_gels, 6))
     for g in range(n_gels):

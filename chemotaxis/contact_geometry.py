@@ -220,3 +220,29 @@ def check_box(box):
         if isinstance(value, bool) or require_finite(f"box[{axis}]", value) <= 0.0:
             raise ParameterError(f"box[{axis}]", value, "a finite length > 0")
     return dims
+
+
+@njit(cache=True)
+def boxes_near(positions, node_start, margin, lx, ly):
+    """``(wall, pair)``: whether a gel's bounding box comes within ``margin`` of a side wall
+    (x = 0, lx; y = 0, ly), and whether two gels' boxes come within ``margin`` of each
+    other on every axis: the world's cheap test of whether the contact can act in the next
+    move."""
+    n_gels = node_start.shape[0] - 1
+    boxes = np.empty((n_gels, 6))
+    wall = False
+    for g in range(n_gels):
+        bounding_box(positions[node_start[g]:node_start[g + 1]], boxes[g])
+        if (boxes[g, 0] < margin or boxes[g, 1] < margin or boxes[g, 3] > lx - margin
+                or boxes[g, 4] > ly - margin):
+            wall = True
+    for a in range(n_gels):
+        for b in range(a + 1, n_gels):
+            apart = False
+            for ax in range(3):
+                if not (boxes[a, ax] - margin < boxes[b, 3 + ax]
+                        and boxes[b, ax] - margin < boxes[a, 3 + ax]):
+                    apart = True
+            if not apart:
+                return wall, True
+    return wall, False

@@ -53,12 +53,14 @@ from chemotaxis.batch import GelBatch, require_batchable
 from chemotaxis.exchange import STATUS_BLOCKED, direct_conductance
 from chemotaxis.labels import relabel
 from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
+from chemotaxis.contact_geometry import boxes_near
 from chemotaxis.state_checks import all_finite, overlap_free
 from gels.checks import check_mechanics
 from gels.constitutive import mobility
 from gel_errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.rkc import coefficients as rkc_coefficients, stages_for
+from gels.rkc import stage_combination as rkc_stage_combination
 from gels.simulation import Callback, Simulation, steps_of
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
@@ -70,6 +72,9 @@ COUPLINGS = ("euler", "heun", "symmetric")
 #: half step that moved a collapsing 8^3 gel's nodes by 0.8 L0 inverted an element)
 MAX_NODE_MOVE = 0.5
 MAX_MOVE_PARTS = 1000
+#: L0 added to the reach a move's nodes can close, before the contact's rate is left out
+#: of the move's stage count (:meth:`World._contact_rate_in_move`)
+NEAR_GUARD = 0.1
 #: simulated time between two limit estimates of the symmetric step (500 steps of 0.025)
 LIMIT_INTERVAL = 12.5
 #: ARS(2,2,2): gamma = 1 - 1/sqrt(2), delta = 1 - 1/(2 gamma)
@@ -126,7 +131,7 @@ class World:
     coupling = "euler"
     _heun_U = _heun_inflow = None
     _rkc_work = _imex_work = None
-    _gel_rate = _contact_rate_bound = 0.0  # the move's rates (refresh_limits)
+    _gel_rate = _contact_rate_bound = _well_rate_bound = 0.0  # the move's rates (refresh_limits)
     #: elements whose implicit reaction stage did not converge (the symmetric step)
     implicit_unconverged = 0
     #: diagnostics of the order study (``studies.order_study``): ``hold_nodes`` keeps every
@@ -332,6 +337,7 @@ class World:
             mob = max(float(np.max(mobility(g.element_phi, g.params.lambda0, g.params.phi0)))
                       for g in self.gels)
             self._contact_rate_bound = self.contact.rate(mob)
+            self._well_rate_bound = self.contact.well_rate(mob)
             if self._near_contact():
                 limits["contact"] = self.contact.dt_limit(mob)
                 contact_rate = self._contact_rate_bound
@@ -369,22 +375,50 @@ class World:
 
     def _near_contact(self, reach=2.0):
         """True if two gels, or a gel and a side wall, are within ``reach`` contact cutoffs
-        (plus one unit of travel) of touching.  Gels move well under a unit between two
-        limit refreshes, so far-apart gels do not pay the contact stiffness in their step."""
+        (plus one unit of travel) of touching, by their bounding boxes.  Gels move well
+        under a unit between two limit refreshes, so far-apart gels do not pay the contact
+        stiffness in their step."""
+        wall, pair = self._boxes_near(reach)
+        return wall or pair
+
+    def _boxes_near(self, reach=2.0):
         margin = reach * self.contact.cutoff + 1.0
-        boxes = [(s.gel.node_positions.min(axis=0), s.gel.node_positions.max(axis=0))
-                 for s in self.slots]
-        size = np.asarray(self.contact.box, dtype=float)
-        for a, (lo, hi) in enumerate(boxes):
-            if (lo[:2] < margin).any() or (hi[:2] > size[:2] - margin).any():
-                return True
-            for lo2, hi2 in boxes[a + 1:]:
-                if np.all(lo - margin < hi2) and np.all(lo2 - margin < hi):
-                    return True
-        return False
+        size = self.contact.box
+        wall, pair = boxes_near(self._batch.node_positions, self._node_start, margin,
+                                float(size[0]), float(size[1]))
+        return bool(wall), bool(pair)
+
+    def _contact_rate_in_move(self, travel):
+        """The contact's share of the rate of a move in which no node travels more than
+        ``travel``, from the contact forces of the current nodes.
+
+        Two surfaces close by at most ``2 travel``.  Where the contact search of the current
+        nodes reached that far (``Contact.reach >= cutoff + 2 travel + NEAR_GUARD``, true
+        with an adhesive well), the nearest node-surface distance it found decides: the
+        repulsive core's rate (``Contact.rate``) is charged only if that distance is below
+        ``cutoff + 2 travel + NEAR_GUARD``, else only the well's (``Contact.well_rate``),
+        when the gels' boxes are near.  Otherwise, and for the side walls, the bounding
+        boxes decide, as before (:meth:`_near_contact`).  Measured in
+        ``studies.bench_checkpoint``: gels that breathe in a gathered square have boxes
+        near in most half moves but their surfaces within reach in only part of them."""
+        c = self.contact
+        wall, pair = self._boxes_near()
+        if wall:
+            return self._contact_rate_bound
+        if not pair:
+            return 0.0
+        needed = c.cutoff + 2.0 * travel + NEAR_GUARD
+        nearest = c.last_nearest
+        if nearest is None or c.reach < needed or nearest < needed:
+            return self._contact_rate_bound
+        return self._well_rate_bound
 
     # -- stepping ------------------------------------------------------------------------------
-    def _mechanics_state(self):
+    def _mechanics_state(self, full=True):
+        """Contact forces and node velocities of the current nodes and W; ``full`` false
+        takes the force-only pass (:meth:`GelBatch.forces_only`): for the RKC2 stages and
+        for a change of W at fixed nodes, where nothing reads the geometry before the next
+        full pass."""
         t0 = _time.perf_counter()
         b = self._batch
         if self.contact is not None:
@@ -392,7 +426,10 @@ class World:
                                 b.surface_nodes, b.surface_node_start, b.extra_force)
             self.work["contact_items"] = self.contact.last_close_work
         t1 = _time.perf_counter()
-        b.velocity(self.contact is not None)
+        if full:
+            b.velocity(self.contact is not None)
+        else:
+            b.forces_only(self.contact is not None)
         if self.hold_nodes:  # held in place: at rest, so no solvent flows either
             b.node_velocity[:] = 0.0
         t2 = _time.perf_counter()
@@ -489,7 +526,7 @@ class World:
         h = self.dt / self.n_sub
         for sub in range(0 if self.hold_nodes else self.n_sub):
             if sub > 0:
-                self._mechanics_state()
+                self._mechanics_state(full=False)
             batch.move(h)
         self._state_current = False
         t4 = _t.perf_counter()
@@ -533,7 +570,7 @@ class World:
             self.update_occupancy()
         t2 = _t.perf_counter()
         reaction_gels = self._chemistry_imex()
-        self._mechanics_state()  # the velocities of the new W start the second half
+        self._mechanics_state(full=False)  # the velocities of the new W start the second half
         self._move_rkc(half)
         self._mechanics_state()
         self._state_current = True
@@ -579,7 +616,8 @@ class World:
         # stage 2: T at Y2, then the explicit sum and the implicit reaction at t + dt.  The
         # nodes and the occupancy stay put, but the node velocities (the solvent's flow
         # in the transport and through the surface) follow W: they are evaluated at Y2
-        self._mechanics_state()
+        # (the nodes have not moved since the last full pass: its geometry stands)
+        self._mechanics_state(full=False)
         self.exchange(spread=False)
         U = batch.U
         np.multiply(T1, delta * dt, out=U)
@@ -620,9 +658,6 @@ class World:
         # the gels' own rate from the last estimate; the contact's whenever two gels or a
         # gel and a wall are near now (a contact that starts between two estimates must
         # not find the move with too few stages: measured, an overlap stop otherwise)
-        rate = self._gel_rate
-        if self._contact_rate_bound and self._near_contact():
-            rate += self._contact_rate_bound
         # a gel that collapses moves its nodes by up to 20 L0/T0: the move is cut into parts
         # that each move a node by at most MAX_NODE_MOVE (the stability bound is linear;
         # measured, an 8^3 gel's element inverted in one half step of 0.0625 moving 0.8 L0)
@@ -630,12 +665,17 @@ class World:
         parts = (min(MAX_MOVE_PARTS, max(1, math.ceil(travel / MAX_NODE_MOVE)))
                  if math.isfinite(travel) else 1)  # not finite: the next check stops the run
         h /= parts
+        rate = self._gel_rate
+        if self._contact_rate_bound:
+            # per part: a node travels at most travel / parts (the velocities of the start)
+            rate += (self._contact_rate_bound if parts > 1
+                     else self._contact_rate_in_move(travel))
         s = stages_for(h * rate / self.safety)
         self.n_sub = s * parts
         self.max_substeps_used = max(self.max_substeps_used, s * parts)
         for part in range(parts):
             if part > 0:
-                self._mechanics_state()
+                self._mechanics_state(full=False)
             self._rkc_step(h, s)
 
     def _rkc_step(self, h, s):
@@ -652,14 +692,11 @@ class World:
         prev += y0
         for j in range(2, s + 1):
             b.set_positions(prev)
-            self._mechanics_state()
+            self._mechanics_state(full=False)
             f = b.node_velocity
             # Y_j into prev2 (it holds Y_{j-2}, read once here)
-            prev2 *= nu[j]
-            prev2 += (1.0 - mu[j] - nu[j]) * y0
-            prev2 += mu[j] * prev
-            prev2 += (mut[j] * h) * f
-            prev2 += (gt[j] * h) * f0
+            rkc_stage_combination(prev2, y0, prev, f, f0, nu[j], 1.0 - mu[j] - nu[j], mu[j],
+                                  mut[j] * h, gt[j] * h)
             prev, prev2 = prev2, prev
         b.set_positions(prev)
 

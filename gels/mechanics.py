@@ -60,22 +60,23 @@ _NODE_FACES = NODE_FACES
 
 
 @njit(cache=True, inline="always")
-def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi0, chi1, c0v0,
-                phi0, k, face_area_vectors, element_volume, element_centroid, element_phi,
-                element_pressure, element_min_jacobian, node_contrib):
-    """Element m of :func:`element_range` (``c (8, 3)`` scratch for its corners,
-    ``pi_c`` its interaction coefficient when ``has_pi``, ``k = c0v0 / 12``): face areas,
-    volume, phi, pressure, centre, smallest corner Jacobian and the F1 + F2 share of each
-    corner, with the tables of :mod:`gels.mesh` in loops.
-
-    Equation: docs/model.md, "Gel geometry", "Pressure", "Forces".
-    """
-    fn = _FACE_NODES
+def load_corners(node_positions, element_nodes, m, c):
+    """The eight corners of element m into the scratch ``c (8, 3)``."""
     for l in range(8):
         n = element_nodes[m, l]
         c[l, 0] = node_positions[n, 0]
         c[l, 1] = node_positions[n, 1]
         c[l, 2] = node_positions[n, 2]
+
+
+@njit(cache=True, inline="always")
+def faces_and_volume(c, fa):
+    """The outward face area vectors ``A_f = (d1 x d2) / 2`` of the corners ``c`` into
+    ``fa (6, 3)`` and the volume ``V = (1/3) sum_f A_f . (c_f - r_0)`` (module docstring).
+
+    Equation: docs/model.md, "Gel geometry".
+    """
+    fn = _FACE_NODES
     vol = 0.0
     for f in range(6):
         a0 = fn[f, 0]
@@ -91,31 +92,34 @@ def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi
         ax = 0.5 * (d1y * d2z - d1z * d2y)
         ay = 0.5 * (d1z * d2x - d1x * d2z)
         az = 0.5 * (d1x * d2y - d1y * d2x)
-        face_area_vectors[m, f, 0] = ax
-        face_area_vectors[m, f, 1] = ay
-        face_area_vectors[m, f, 2] = az
+        fa[f, 0] = ax
+        fa[f, 1] = ay
+        fa[f, 2] = az
         fx = 0.25 * (c[a0, 0] + c[a1, 0] + c[a2, 0] + c[a3, 0]) - c[0, 0]
         fy = 0.25 * (c[a0, 1] + c[a1, 1] + c[a2, 1] + c[a3, 1]) - c[0, 1]
         fz = 0.25 * (c[a0, 2] + c[a1, 2] + c[a2, 2] + c[a3, 2]) - c[0, 2]
         vol += ax * fx + ay * fy + az * fz
-    vol /= 3.0
-    element_volume[m] = vol
+    return vol / 3.0
+
+
+@njit(cache=True, inline="always")
+def element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0):
+    """``(phi, P)`` of an element of volume ``vol``: ``phi = phi0 / V`` and the pressure
+    with the interaction term ``pi_c phi**pi_power`` when ``has_pi``.
+
+    Equation: docs/model.md, "Gel geometry", "Pressure".
+    """
     p = phi0 / vol
-    element_phi[m] = p
     pres = osmotic_pressure(p, chi0, chi1, c0v0, phi0)
     if has_pi:
         pres += pi_c * p ** pi_power
-    element_pressure[m] = pres
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    for l in range(8):
-        sx += c[l, 0]
-        sy += c[l, 1]
-        sz += c[l, 2]
-    element_centroid[m, 0] = sx / 8.0
-    element_centroid[m, 1] = sy / 8.0
-    element_centroid[m, 2] = sz / 8.0
+    return p, pres
+
+
+@njit(cache=True, inline="always")
+def min_corner_jacobian(c):
+    """The smallest of the eight corner Jacobians (triple product of the +x, +y, +z edges
+    through each corner; NaN when any is NaN): the inversion check's number."""
     worst = np.inf
     for l in range(8):
         a0 = l & 6
@@ -134,28 +138,71 @@ def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi
                + exz * (eyx * ezy - eyy * ezx))
         if det < worst or det != det:
             worst = det
-    element_min_jacobian[m] = worst
+    return worst
+
+
+@njit(cache=True, inline="always")
+def corner_share(c, fa, l, k, q):
+    """The F1 + F2 that an element exerts on its corner l: ``k sum_p (r_p - r_l)`` over
+    the four partners plus ``q`` times the sum of the three faces at l (``k = c0v0 / 12``,
+    ``q = P / 4``).
+
+    Equation: docs/model.md, "Forces".
+    """
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for j in range(4):
+        pp = _PARTNERS[l, j]
+        fx += c[pp, 0] - c[l, 0]
+        fy += c[pp, 1] - c[l, 1]
+        fz += c[pp, 2] - c[l, 2]
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for j in range(3):
+        f = _NODE_FACES[l, j]
+        gx += fa[f, 0]
+        gy += fa[f, 1]
+        gz += fa[f, 2]
+    return k * fx + q * gx, k * fy + q * gy, k * fz + q * gz
+
+
+@njit(cache=True, inline="always")
+def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi0, chi1, c0v0,
+                phi0, k, face_area_vectors, element_volume, element_centroid, element_phi,
+                element_pressure, element_min_jacobian, node_contrib):
+    """Element m of :func:`element_range` (``c (8, 3)`` scratch for its corners,
+    ``pi_c`` its interaction coefficient when ``has_pi``, ``k = c0v0 / 12``): face areas,
+    volume, phi, pressure, centre, smallest corner Jacobian and the F1 + F2 share of each
+    corner, with the tables of :mod:`gels.mesh` in loops.
+
+    Equation: docs/model.md, "Gel geometry", "Pressure", "Forces".
+    """
+    load_corners(node_positions, element_nodes, m, c)
+    fa = face_area_vectors[m]
+    vol = faces_and_volume(c, fa)
+    element_volume[m] = vol
+    p, pres = element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0)
+    element_phi[m] = p
+    element_pressure[m] = pres
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for l in range(8):
+        sx += c[l, 0]
+        sy += c[l, 1]
+        sz += c[l, 2]
+    element_centroid[m, 0] = sx / 8.0
+    element_centroid[m, 1] = sy / 8.0
+    element_centroid[m, 2] = sz / 8.0
+    element_min_jacobian[m] = min_corner_jacobian(c)
     q = 0.25 * pres
     for l in range(8):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for j in range(4):
-            pp = _PARTNERS[l, j]
-            fx += c[pp, 0] - c[l, 0]
-            fy += c[pp, 1] - c[l, 1]
-            fz += c[pp, 2] - c[l, 2]
-        gx = 0.0
-        gy = 0.0
-        gz = 0.0
-        for j in range(3):
-            f = _NODE_FACES[l, j]
-            gx += face_area_vectors[m, f, 0]
-            gy += face_area_vectors[m, f, 1]
-            gz += face_area_vectors[m, f, 2]
-        node_contrib[m, l, 0] = k * fx + q * gx
-        node_contrib[m, l, 1] = k * fy + q * gy
-        node_contrib[m, l, 2] = k * fz + q * gz
+        fx, fy, fz = corner_share(c, fa, l, k, q)
+        node_contrib[m, l, 0] = fx
+        node_contrib[m, l, 1] = fy
+        node_contrib[m, l, 2] = fz
 
 
 @njit(cache=True)
@@ -165,8 +212,8 @@ def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_
     """:func:`element_one` for the elements ``m0 <= m < m1``; the interaction coefficient
     of element m is ``pi_coeff[m] * pi_scale`` when ``pi_coeff`` is not empty.
 
-    Every element pass runs here: a lone gel's (:func:`element_forces`) and the world's
-    (:func:`chemotaxis.batch.batch_velocity`).
+    A lone gel's element pass (:func:`element_forces`); the world's one-pass
+    :func:`chemotaxis.batch_mechanics.batch_mechanics` calls the same pieces.
 
     Equation: docs/model.md, "Gel geometry", "Pressure" and "Forces".
     """

@@ -29,6 +29,7 @@ import math
 from functools import lru_cache
 
 import numpy as np
+from numba import njit
 
 from gel_errors import ParameterError
 
@@ -96,6 +97,20 @@ def stages_for(h_rate):
                                  f"at most {stability_bound(MAX_STAGES):.4g} (RKC2 with "
                                  f"{MAX_STAGES} stages); use a smaller dt")
     return s
+
+
+@njit(cache=True)
+def stage_combination(prev2, y0, prev, f, f0, nu, c_y0, mu, c_f, c_f0):
+    """``Y_j`` of the recursion into ``prev2`` (which holds ``Y_{j-2}`` on entry), in one
+    pass: ``nu Y_{j-2} + c_y0 y0 + mu Y_{j-1} + c_f F(Y_{j-1}) + c_f0 F(y0)``, added in
+    that order (``c_y0 = 1 - mu_j - nu_j``, ``c_f = mu~_j h``, ``c_f0 = gamma~_j h``)."""
+    a = prev2.reshape(-1)
+    b = y0.reshape(-1)
+    p = prev.reshape(-1)
+    g = f.reshape(-1)
+    g0 = f0.reshape(-1)
+    for i in range(a.shape[0]):
+        a[i] = (((a[i] * nu + c_y0 * b[i]) + mu * p[i]) + c_f * g[i]) + c_f0 * g0[i]
 
 
 def rkc_step(y0, f0, h, s, evaluate):

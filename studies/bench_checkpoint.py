@@ -1,0 +1,158 @@
+"""Benchmark of a world from a checkpoint: the state a campaign spends its time in.
+
+Loads a checkpoint (``chemotaxis ensemble ... --checkpoint-every``), optionally sets
+another time step, runs ``warmup`` T0 (compilation, first limits), then ``span`` T0
+timed, ``repeats`` times, each from a fresh load of the same checkpoint.  Prints the
+simulated T0 per wall-clock minute (median and spread), the split into the world's parts
+(gels: mechanics and chemistry; contact; exchange; solution; the rest is checks, limits
+and the budget), the mechanics passes per step (full geometry and force-only, when the
+code has both), the contact force calls per step and the mean RKC2 stages per half move.
+The load average is printed with every timing.
+
+It uses only :func:`chemotaxis.checkpoint.load_checkpoint` and :meth:`World.run`, so the
+same file times an older checkout side by side (``PYTHONPATH=/path/to/old python
+studies/bench_checkpoint.py CKPT``)::
+
+    python -m studies.bench_checkpoint CKPT [--span 20] [--dt 0.125] [--repeats 3]
+        [--threads 1] [--label new]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import numba
+
+#: GelBatch methods that run one mechanics pass over every gel (those the code has)
+PASS_METHODS = ("velocity", "forces_only")
+
+
+def _counting(obj, name, counts, key):
+    """Wrap ``obj.name`` so each call adds one to ``counts[key]``."""
+    inner = getattr(obj, name)
+
+    def counted(*args, **kwargs):
+        counts[key] += 1
+        return inner(*args, **kwargs)
+
+    setattr(obj, name, counted)
+
+
+def one_run(path, span, warmup, dt=None):
+    """One timed run from a fresh load of ``path``: a dict of figures."""
+    from chemotaxis.checkpoint import load_checkpoint
+    world, _, _ = load_checkpoint(path)
+    if dt is not None and dt != world.dt:
+        world.step_count = int(round(world.time / dt))
+        world.dt = float(dt)
+        world.time = world.step_count * world.dt
+        world.invalidate_state()
+    t_start = world.time + warmup
+    world.run(t_start)
+    counts = {name: 0 for name in PASS_METHODS}
+    counts["contact"] = 0
+    counts["stages"] = 0
+    for name in PASS_METHODS:
+        if hasattr(world._batch, name):
+            _counting(world._batch, name, counts, name)
+    if world.contact is not None:
+        _counting(world.contact, "forces", counts, "contact")
+    inner_move = world._move_rkc
+
+    def move(h):
+        inner_move(h)
+        counts["stages"] += world.n_sub
+    world._move_rkc = move
+    for key in world.timers:
+        world.timers[key] = 0.0
+    steps0 = world.step_count
+    start = time.perf_counter()
+    world.run(t_start + span)
+    wall = time.perf_counter() - start
+    steps = world.step_count - steps0
+    return {"T0_per_min": 60.0 * span / wall, "ms_per_step": 1e3 * wall / steps,
+            "dt": world.dt, "time": world.time, "steps": steps,
+            **{f"passes_{n}": counts[n] / steps for n in PASS_METHODS},
+            "contact_per_step": counts["contact"] / steps,
+            "stages_per_half": counts["stages"] / (2 * steps),
+            **{f"frac_{k}": v / wall for k, v in world.timers.items()},
+            "load": os.getloadavg()[0]}
+
+
+def summary(runs):
+    """Median run (by T0/min) with the spread of T0/min over all runs."""
+    rates = sorted(r["T0_per_min"] for r in runs)
+    med = statistics.median(rates)
+    best = min(runs, key=lambda r: abs(r["T0_per_min"] - med))
+    return dict(best, T0_per_min=med, T0_per_min_min=rates[0], T0_per_min_max=rates[-1])
+
+
+def describe(label, r):
+    parts = " ".join(f"{k[5:]} {100 * v:4.1f}%" for k, v in r.items() if k.startswith("frac_"))
+    passes = " ".join(f"{k[7:]} {v:.2f}" for k, v in r.items()
+                      if k.startswith("passes_") and v)
+    return (f"{label:>8} dt {r['dt']:.4g} t {r['time']:.0f}: {r['T0_per_min']:.0f} T0/min "
+            f"[{r['T0_per_min_min']:.0f}, {r['T0_per_min_max']:.0f}], {r['ms_per_step']:.2f} "
+            f"ms/step | passes/step {passes} | contact/step {r['contact_per_step']:.2f} | "
+            f"stages/half {r['stages_per_half']:.2f} | {parts} | load {r['load']:.2f}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint")
+    ap.add_argument("--span", type=float, default=20.0)
+    ap.add_argument("--warmup", type=float, default=2.0)
+    ap.add_argument("--dt", type=float, default=None)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--label", default="")
+    ap.add_argument("--profile", type=float, default=0.0,
+                    help="then this many T0 under cProfile: the kernels' shares")
+    args = ap.parse_args(argv)
+    if args.span <= 0 or args.warmup < 0 or args.repeats < 1 or args.threads < 1:
+        ap.error("--span > 0, --warmup >= 0, --repeats >= 1 and --threads >= 1")
+    numba.set_num_threads(args.threads)
+    print(f"load average {os.getloadavg()[0]:.2f} at the start, {args.threads} thread(s)")
+    runs = [one_run(args.checkpoint, args.span, args.warmup, args.dt)
+            for _ in range(args.repeats)]
+    r = summary(runs)
+    print(describe(args.label, r), flush=True)
+    if args.profile > 0:
+        profile_kernels(args.checkpoint, args.profile, args.dt)
+    return r
+
+
+def profile_kernels(path, span, dt=None):
+    """``span`` T0 from the checkpoint under cProfile: the compiled kernels' own times per
+    step (:func:`studies.profile_world.kernel_rows`)."""
+    import cProfile
+    import pstats
+    from chemotaxis.checkpoint import load_checkpoint
+    from studies.profile_world import kernel_rows
+    world, _, _ = load_checkpoint(path)
+    if dt is not None and dt != world.dt:
+        world.step_count = int(round(world.time / dt))
+        world.dt = float(dt)
+        world.time = world.step_count * world.dt
+        world.invalidate_state()
+    world.run(world.time + 1.0)
+    steps0, t_end = world.step_count, world.time + span
+    profile = cProfile.Profile()
+    profile.enable()
+    world.run(t_end)
+    profile.disable()
+    steps = world.step_count - steps0
+    stats = pstats.Stats(profile)
+    total, rows = kernel_rows(stats)
+    print(f"profiled {total:.3f} s over {steps} steps (load {os.getloadavg()[0]:.2f}):")
+    for own, calls, name in rows[:14]:
+        print(f"  {name:52s} {calls / steps:6.2f} calls/step {1e6 * own / steps:8.1f} us/step "
+              f"{100 * own / total:5.1f} %")
+    stats.sort_stats("tottime").print_stats(12)
+
+
+if __name__ == "__main__":
+    main()
