@@ -1,0 +1,107 @@
+"""The campaign's tables on the assembly rule for breathing gels (issue 29, items 1-3 and 5).
+
+For each ensemble folder (its manifest and one netCDF per replica, compacted or not):
+
+* one row per seed: the rule's class (:mod:`analysis.assembly`) at the end and
+  ``--lag`` (1000 T0) before it, settled or not, the figures behind the class, and beside
+  them the old rules: the ring state of the last 2000 T0 (:func:`analysis.ring_timeline.ring_state`:
+  P touching in >= 10 % of the records and turning at |omega| > 1e-4 rad/T0, S touching
+  and still, r turning apart, . neither), the screen's closed assembly (every pair below
+  0.5 L0 in half the records of the last 1000 T0, :func:`studies.screen_table.closed_assembly`)
+  and the end-of-run classifier (:func:`analysis.outcomes.classify`);
+* the outcome table: pinwheel / still / other with Wilson intervals, the chirality split
+  with its binomial test, each pinwheel's chirality and wave, and the pinwheel / still
+  frequency ratio with a bootstrap interval (:mod:`analysis.campaign`);
+* the classes against time (windows ending at 1000, 1500, ... T0), and with ``--figures
+  DIR`` the figure ``DIR/<folder>_classes.png``.
+
+``--compare A B`` compares two ensembles of the same seeds instead (item 2: A the larger dt):
+the classes seed by seed, the means of R, touching fraction and frequency with their spread,
+and the decision rule.  Thresholds of the rule can be changed by name (``--window``,
+``--assembled-fraction``, ...); the defaults are the issue's.  Reads datasets only.
+
+    python -m studies.campaign_table FOLDER [FOLDER ...] [--figures DIR] [--no-timeline]
+    python -m studies.campaign_table --compare FOLDER_A FOLDER_B
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from analysis.assembly import AssemblyRule, make_rule
+from analysis.campaign import (SETTLE_LAG, TIMELINE_FIRST, TIMELINE_STEP, class_timeline,
+                               compare_ensembles, comparison_text, load_replicas,
+                               plot_class_timeline, seed_results, seed_table, summary_text,
+                               timeline_text)
+
+OLD_RING_WINDOW = 2000.0    # the ring timeline's window (analysis.ring_timeline.WINDOW)
+OLD_CLOSED_WINDOW = 1000.0  # the screen table's window as run for results/four-gel-n8
+
+
+def old_rules(ds) -> dict:
+    """The old rules' verdicts on one replica (module docstring), as table cells."""
+    from analysis.outcomes import classify
+    from analysis.ring_timeline import last_window, ring_state
+    out = {"old: ring state": ring_state(last_window(ds, OLD_RING_WINDOW))}
+    if "surface_gap" in ds.variables:
+        from studies.screen_table import closed_assembly
+        out["old: closed"] = closed_assembly(ds, OLD_CLOSED_WINDOW)
+    out["old: classifier"] = classify(ds).outcome
+    return out
+
+
+def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline: bool = True,
+                  figures=None, first: float = TIMELINE_FIRST, step: float = TIMELINE_STEP,
+                  old: bool = True) -> str:
+    replicas = load_replicas(folder)
+    results = seed_results(replicas, rule, lag)
+    cells = {seed: old_rules(ds) for seed, ds in replicas} if old else None
+    name = Path(folder).name
+    t_end = max(float(ds["time"].values[-1]) for _, ds in replicas)
+    parts = [f"## {name}: {len(replicas)} replica(s), up to {t_end:.0f} T0", "",
+             seed_table(results, cells), "", summary_text(results)]
+    if timeline:
+        ends, rows = class_timeline(replicas, rule, first, step)
+        parts += ["", timeline_text(ends, rows)]
+        if figures:
+            target = Path(figures) / f"{name}_classes.png"
+            target.parent.mkdir(parents=True, exist_ok=True)
+            plot_class_timeline(ends, rows, target, title=name)
+            parts += ["", f"figure: {target}"]
+    return "\n".join(parts)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("folders", nargs="*")
+    ap.add_argument("--compare", nargs=2, metavar=("A", "B"),
+                    help="compare two ensembles of the same seeds (A: the larger dt)")
+    ap.add_argument("--lag", type=float, default=SETTLE_LAG)
+    ap.add_argument("--first", type=float, default=TIMELINE_FIRST)
+    ap.add_argument("--step", type=float, default=TIMELINE_STEP)
+    ap.add_argument("--no-timeline", action="store_true")
+    ap.add_argument("--no-old", action="store_true", help="leave out the old rules' columns")
+    ap.add_argument("--figures", default=None, help="folder for the classes-against-time figures")
+    defaults = AssemblyRule()
+    for name in AssemblyRule.names():
+        ap.add_argument("--" + name.replace("_", "-"), type=type(getattr(defaults, name)),
+                        default=getattr(defaults, name))
+    args = ap.parse_args(argv)
+    rule = make_rule(**{name: getattr(args, name) for name in AssemblyRule.names()})
+    if args.compare:
+        a, b = args.compare
+        ra = seed_results(load_replicas(a), rule, args.lag)
+        rb = seed_results(load_replicas(b), rule, args.lag)
+        print(comparison_text(compare_ensembles(ra, rb), (Path(a).name, Path(b).name)))
+        return
+    if not args.folders:
+        ap.error("give at least one FOLDER, or --compare A B")
+    for folder in args.folders:
+        print(folder_report(folder, rule, args.lag, not args.no_timeline, args.figures,
+                            args.first, args.step, not args.no_old))
+        print()
+
+
+if __name__ == "__main__":
+    main()
