@@ -9,7 +9,11 @@ recorded centroids and surface gaps:
 * the ring's state in the last window (:func:`analysis.ring_timeline.ring_state`: ``P``
   touching and turning, ``S`` touching and still, ``r`` turning apart, ``.`` neither);
 * a closed contact assembly: every neighbour pair of the ring closer than 0.5 L0 in at
-  least half of the records of the last window;
+  least half of the records of the last window (the rule of issue 26, kept beside the next);
+* the assembly rule for breathing gels (issue 29, :mod:`analysis.assembly`, its own windows:
+  cycles of the last 1000 T0, the turn over the last 2000 T0): ``P`` pinwheel, ``S`` still,
+  ``u`` assembled but unsteady, ``n`` not assembled; with the worst neighbour pair's fraction
+  of cycles touched and its closest approach per cycle (mean over the cycles);
 * the cost: wall seconds per 1000 T0 of one replica (the run's ``wall_time_s``).
 
 Prints a Markdown table (means over the point's replicas, states and assemblies counted) and
@@ -26,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from analysis.assembly import classify_assembly
 from analysis.ring import ring_neighbours
 from analysis.ring_timeline import ring_state
 
@@ -58,7 +63,10 @@ def replica_row(ds, window):
     early = t <= t[0] + 1000.0
     last = t >= t[-1] - 500.0
     wall = float(ds.attrs.get("wall_time_s", np.nan))
-    return {"R0": float(r[0]), "R_end": float(r[last].mean()),
+    rule = classify_assembly(ds)
+    return {"rule": rule.letter, "cycle_touch": rule.cycle_touch,
+            "worst_approach": rule.worst_approach, "n_cycles": rule.n_cycles,
+            "R0": float(r[0]), "R_end": float(r[last].mean()),
             "speed_early": float(np.polyfit(t[early], r[early], 1)[0]),
             "speed_all": float(np.polyfit(t, r, 1)[0]),
             "state": ring_state(ds.sel(time=slice(t[-1] - window, None))),
@@ -79,20 +87,25 @@ def point_rows(folder, window):
 def table(points, window):
     lines = ["| point | replicas | T0 | R start -> last 500 T0 [L0] | dR/dt first 1000 T0 | "
              "dR/dt whole run [L0/T0] | last-window states | closed assemblies | "
-             "wall s per 1000 T0 per replica |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "breathing rule (issue 29) | pairs touching, share of cycles (worst pair) | "
+             "worst pair's closest approach per cycle [L0] | wall s per 1000 T0 per replica |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, rows in points:
         if not rows:
-            lines.append(f"| {name} | 0 | | | | | | | |")
+            lines.append(f"| {name} | 0 | | | | | | | | | | |")
             continue
 
         def mean(key):
             return float(np.mean([r[key] for r in rows]))
         states = "".join(r["state"] for r in rows)
+        rules = "".join(r["rule"] for r in rows)
+        touched = " ".join(f"{r['cycle_touch']:.2f}" for r in rows)
+        approach = " ".join(f"{r['worst_approach']:.2f}" for r in rows)
         lines.append(f"| {name} | {len(rows)} | {min(r['t_end'] for r in rows):.0f} | "
                      f"{mean('R0'):.2f} -> {mean('R_end'):.2f} | {mean('speed_early'):+.1e} | "
                      f"{mean('speed_all'):+.1e} | {states} | "
-                     f"{sum(r['closed'] for r in rows)} | {mean('wall_per_1000'):.0f} |")
+                     f"{sum(r['closed'] for r in rows)} | {rules} | {touched} | {approach} | "
+                     f"{mean('wall_per_1000'):.0f} |")
     return "\n".join(lines)
 
 

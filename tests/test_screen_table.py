@@ -44,3 +44,14 @@ def test_the_gathering_speed_is_the_slope_of_the_mean_distance_to_the_centre():
     assert abs(row["speed_early"] - expected) < 1e-9
     assert row["R0"] > row["R_end"]
     assert row["wall_per_1000"] == 100.0
+
+
+def test_the_table_carries_the_breathing_rule_beside_the_closed_assembly():
+    from studies.screen_table import table
+    still = replica_row(_square(1.0, shrink_rate=0.0), 2000.0)
+    assert still["rule"] == "S" and still["cycle_touch"] == 1.0
+    assert abs(still["worst_approach"] - 0.2) < 1e-9
+    apart = replica_row(_square(0.7, shrink_rate=0.0), 2000.0)   # gaps 2.0 after t = 2800
+    assert apart["rule"] == "n" and apart["cycle_touch"] == 0.0
+    row = table([("point", [still, apart])], 2000.0).splitlines()[2]
+    assert "| 1 | Sn | 1.00 0.00 | 0.20 2.00 |" in row
