@@ -10,6 +10,12 @@ Modules (each docstring states what it measures and the thresholds it uses):
   ``CONTACT_GAP`` = 1 L0 (centroids and gel sizes only for datasets without gaps).
 * :mod:`analysis.outcomes`: pinwheel / non-rotating assembly / clusters / not assembled;
   pinwheels in a colony; :func:`ensemble_outcomes` over a ``seed`` dimension.
+* :mod:`analysis.assembly`: the assembly rule for breathing gels (issue 29): cycles of the
+  gels' own mean period, every neighbour pair touching in >= 80 % of them; pinwheel
+  (turning > 0.25 rad over 2000 T0, >= 7 of 8 blocks one way), still (< 0.05 rad) or other.
+* :mod:`analysis.campaign`: the campaign's tables on that rule: settled seeds, counts with
+  Wilson intervals, chirality with a binomial test, the frequency ratio with a bootstrap,
+  classes against time, the seed-by-seed comparison of two ensembles.
 * :mod:`analysis.statistics`: outcome fractions with Wilson intervals, chirality split,
   frequencies per outcome, :func:`format_table`.
 * :mod:`analysis.sliding`: frequency and phase per gel against time, in sliding windows.
