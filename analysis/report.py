@@ -13,7 +13,9 @@ snapshot when present) are written next to each file as
 histogram) as ``analysis_outcomes.png`` and ``analysis_frequency.png`` in the folder
 of the first file, or all of them in ``out_dir`` if given.
 
-Runs of four gels also get the ring table (:mod:`analysis.ring`); runs of more gels
+Runs of four gels also get the ring table (:mod:`analysis.ring`) and, with recorded
+surface gaps, the assembly rule for breathing gels and its outcome table
+(:mod:`analysis.assembly`, :mod:`analysis.campaign`); runs of more gels
 with recorded surface gaps get the clusters of breathing gels against time and the
 pinwheels per run (:mod:`analysis.breathing`).
 
@@ -114,6 +116,36 @@ def _ring_text(runs, figure_paths=None, out_dir=None) -> str:
     return text
 
 
+def _assembly_text(runs) -> str:
+    """The assembly rule for breathing gels (:mod:`analysis.assembly`) and its outcome table
+    (:func:`analysis.campaign.summary_text`) when every run holds four gels and recorded
+    surface gaps; every line starts with ``assembly``."""
+    from analysis.campaign import seed_result, summary_text
+    if not runs or any("seed" in ds.dims or ds.sizes.get("gel") != 4
+                       or "surface_gap" not in ds.variables for _, ds in runs):
+        return ""
+    results = []
+    lines = [f"assembly {'replica':<36} {'class':<18} {'before':<18} {'cycles':>6} "
+             f"{'touched':>7} {'worst':>5} {'turn':>7} {'blocks':>6} {'chir':>4} {'wave':>11}"]
+    for k, (path, ds) in enumerate(runs):
+        try:
+            seed = int(ds.attrs.get("seed", k))
+        except (TypeError, ValueError):
+            seed = k
+        r = seed_result(seed, ds)
+        results.append(r)
+        v = r.end
+        lines.append(f"assembly {path.stem:<36} {v.cls:<18} "
+                     f"{(r.before.cls if r.before else '-'):<18} {v.n_cycles:>6d} "
+                     f"{v.cycle_touch:>7.2f} {v.worst_approach:>5.2f} {v.turn:>+7.3f} "
+                     f"{v.same_sign:>4d}/{len(v.blocks):<1d} {v.chirality:>4} {v.wave:>11}")
+    lines.append("assembly rule of issue 29 (analysis.assembly): every neighbour pair within "
+                 "1 L0 at least once in >= 80 % of the cycles of the last 1000 T0; pinwheel "
+                 "> 0.25 rad in 2000 T0 with >= 7 of 8 blocks one way, still < 0.05 rad")
+    lines += ["assembly " + line for line in summary_text(results).splitlines() if line]
+    return "\n".join(lines)
+
+
 def _breathing_text(runs) -> str:
     """Clusters over time and pinwheels per run (:mod:`analysis.breathing`) when every run
     holds more than four gels and recorded surface gaps (eight-row, sixteen-colony)."""
@@ -210,6 +242,7 @@ def analyze(paths, *, out_dir=None, figures: bool = True, echo: bool = True,
     text = "\n".join(homeostat_lines + [format_table(table, outcomes)] + notes
                      + ([rings] if (rings := _ring_text(opened, figure_paths if figures else None,
                                                        out_dir)) else [])
+                     + ([rule] if (rule := _assembly_text(opened)) else [])
                      + ([bonds] if (bonds := _breathing_text(opened)) else [])
                      + ([map_text] if map_text else []))
     if figures:

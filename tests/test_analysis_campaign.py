@@ -178,3 +178,20 @@ def test_the_study_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
     assert "classes agree in 2 of 2 seeds" in capsys.readouterr().out
     with pytest.raises(ParameterError):
         main([str(folder), "--assembled-fraction", "2"])
+
+
+def test_analyze_prints_the_assembly_rule_for_squares_with_gaps(tmp_path):
+    from analysis import analyze
+    for seed, total in ((0, -0.7), (1, 0.0)):
+        ds = _square(_steady(total))
+        ds.attrs["seed"] = seed
+        ds.to_netcdf(tmp_path / f"x-seed{seed:04d}.nc")
+    text, _ = analyze([tmp_path], figures=False, echo=False)
+    rows = [line.split() for line in text.splitlines() if line.startswith("assembly x-seed")]
+    assert [r[2] for r in rows] == ["pinwheel", "still"]
+    assert "assembly | pinwheel | 1 | 0.500 |" in text
+    no_gaps = tmp_path / "old"
+    no_gaps.mkdir()
+    _square().drop_vars("surface_gap").to_netcdf(no_gaps / "y.nc")
+    text, _ = analyze([no_gaps], figures=False, echo=False)
+    assert "assembly replica" not in text and "assembly rule" not in text
