@@ -37,6 +37,11 @@ by cycle instead.  For one replica, with ``t_end`` its last record:
 * otherwise ``assembled_unsteady`` (assembled, neither pinwheel nor still) or
   ``not_assembled``; both count as *other* in the tables.
 
+For runs of more gels than a ring (the row of eight, the colony of sixteen),
+:func:`cycle_clusters` applies the same contact test to every pair: two gels are *bonded*
+when they touch in at least ``assembled_fraction`` of the cycles, and the clusters are the
+connected components of the bonds.
+
 A replica without recorded ``surface_gap``, or whose gels do not oscillate in the window
 (no period, so no cycles), is ``not_assembled`` with the reason in
 :attr:`AssemblyVerdict.note`.  Records are what the file keeps: in a compacted file (every
@@ -375,3 +380,36 @@ def classify_assembly(ds: xr.Dataset, rule: AssemblyRule | None = None, *,
             verdict.wave_opposite_rotation = verdict.wave != verdict.chirality
     verdict.note = "; ".join(notes)
     return verdict
+
+
+def cycle_clusters(ds: xr.Dataset, rule: AssemblyRule | None = None, *, variable: str = "mean_v",
+                   **overrides) -> list[int]:
+    """Sizes (largest first) of the clusters of gels bonded by the rule's contact test over
+    the last window: a pair is bonded when its closest gap is below ``contact_gap`` in at
+    least ``assembled_fraction`` of the cycles (every pair, not only ring neighbours); the
+    clusters are the connected components of the bonds.  Needs ``surface_gap``; every gel
+    is its own cluster when no gel oscillates."""
+    from itertools import combinations
+
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rule = make_rule(rule, **overrides)
+    ds = require_replica(ds, ("centroid", variable, GAP_VARIABLE))
+    t = times(ds)
+    end = float(t[-1])
+    w_from = max(float(t[0]), end - rule.window)
+    rows = np.flatnonzero(t >= w_from - 1e-9)
+    win = ds.isel(time=rows)
+    n = ds.sizes["gel"]
+    period, _ = mean_period(win, variable)
+    pairs = list(combinations(range(n), 2))
+    bonded = np.zeros((n, n), dtype=bool)
+    if pairs:
+        closest = closest_per_cycle(t[rows], pair_gaps(win, pairs), cycle_edges(w_from, end, period))
+        if closest.shape[0]:
+            touched = np.mean(closest < rule.contact_gap, axis=0) >= rule.assembled_fraction
+            for (i, j), ok in zip(pairs, touched):
+                bonded[i, j] = bonded[j, i] = bool(ok)
+    _, labels = connected_components(csr_matrix(bonded), directed=False)
+    return sorted((int(c) for c in np.bincount(labels)), reverse=True)

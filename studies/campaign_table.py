@@ -8,7 +8,10 @@ For each ensemble folder (its manifest and one netCDF per replica, compacted or 
   P touching in >= 10 % of the records and turning at |omega| > 1e-4 rad/T0, S touching
   and still, r turning apart, . neither), the screen's closed assembly (every pair below
   0.5 L0 in half the records of the last 1000 T0, :func:`studies.screen_table.closed_assembly`)
-  and the end-of-run classifier (:func:`analysis.outcomes.classify`);
+  and the end-of-run classifier (:func:`analysis.outcomes.classify`); and the clusters of
+  two or more gels bonded by the rule's cycle test over the last window
+  (:func:`analysis.assembly.cycle_clusters`; for the row and the colony, where the ring's
+  classes do not apply);
 * the outcome table: pinwheel / still / other with Wilson intervals, the chirality split
   with its binomial test, each pinwheel's chirality and wave, and the pinwheel / still
   frequency ratio with a bootstrap interval (:mod:`analysis.campaign`);
@@ -29,7 +32,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from analysis.assembly import AssemblyRule, make_rule
+from analysis.assembly import AssemblyRule, cycle_clusters, make_rule
 from analysis.campaign import (SETTLE_LAG, TIMELINE_FIRST, TIMELINE_STEP, class_timeline,
                                compare_ensembles, comparison_text, load_replicas,
                                plot_class_timeline, seed_results, seed_table, summary_text,
@@ -51,12 +54,23 @@ def old_rules(ds) -> dict:
     return out
 
 
+def rule_clusters(ds) -> str:
+    """Clusters of two or more gels bonded by the rule's cycle test
+    (:func:`analysis.assembly.cycle_clusters`), as ``4`` or ``2+2``; ``-`` for none."""
+    if "surface_gap" not in ds.variables:
+        return "-"
+    sizes = [s for s in cycle_clusters(ds) if s >= 2]
+    return "+".join(str(s) for s in sizes) or "-"
+
+
 def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline: bool = True,
                   figures=None, first: float = TIMELINE_FIRST, step: float = TIMELINE_STEP,
                   old: bool = True) -> str:
     replicas = load_replicas(folder)
     results = seed_results(replicas, rule, lag)
-    cells = {seed: old_rules(ds) for seed, ds in replicas} if old else None
+    cells = {seed: old_rules(ds) for seed, ds in replicas} if old else {}
+    for seed, ds in replicas:
+        cells.setdefault(seed, {})["rule: clusters"] = rule_clusters(ds)
     name = Path(folder).name
     t_end = max(float(ds["time"].values[-1]) for _, ds in replicas)
     parts = [f"## {name}: {len(replicas)} replica(s), up to {t_end:.0f} T0", "",

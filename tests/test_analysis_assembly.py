@@ -225,3 +225,14 @@ def test_the_screens_adhesion_point_reads_as_the_issue_says():
     assert v.n_cycles == 20 and v.cycle_touch == 1.0
     assert v.worst_approach == pytest.approx(0.48, abs=0.005)
     assert v.cls == "still"
+
+
+def test_cycle_clusters_bond_pairs_that_touch_in_80_percent_of_cycles():
+    from analysis.assembly import cycle_clusters
+    assert cycle_clusters(_square()) == [4]
+    # one side misses 8 of 25 cycles: still one cluster through the other three sides
+    assert cycle_clusters(_square(missed={(2, 3): [0, 3, 6, 10, 13, 16, 20, 23]})) == [4]
+    # two sides of gel 3 miss: gel 3 is alone
+    gone = {(2, 3): [0, 3, 6, 10, 13, 16, 20, 23], (1, 3): [1, 4, 7, 11, 14, 17, 21, 24]}
+    assert cycle_clusters(_square(missed=gone)) == [3, 1]
+    assert cycle_clusters(_square(drift=4e-4)) == [1, 1, 1, 1]
