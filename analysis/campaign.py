@@ -32,6 +32,14 @@ larger dt is used when the classes agree in at least ``min_agree`` (:data:`MIN_A
 of the seeds compared and, for each of R, the cycle touching fraction and the frequency,
 ``|mean_a - mean_b| <= max(sd_a, sd_b)``; otherwise the smaller.
 
+Item 3's extension rule (:func:`extension_plan`): the seeds not settled are the ones to
+extend; the campaign stops when at least ``need`` (:data:`SETTLED_NEEDED` = 30) are settled.
+
+Two ensembles of different scenes (item 5: a wall scene against the open box,
+:func:`contrast_ensembles`): each class's count and fraction with its Wilson interval in both,
+and Fisher's exact test (``scipy.stats.fisher_exact``, two-sided) of the 2 x 2 table
+(this class or not, in A or B); the chirality split of each with its binomial test.
+
 Reads datasets only.
 """
 
@@ -56,6 +64,8 @@ TIMELINE_FIRST = 1000.0
 TIMELINE_STEP = 500.0
 #: item 2: seeds whose classes must agree for the larger dt
 MIN_AGREE = 7
+#: item 3: the campaign stops when at least this many replicas are settled
+SETTLED_NEEDED = 30
 GROUPS = ("pinwheel", "still", "other")
 
 
@@ -371,4 +381,59 @@ def comparison_text(c: Comparison, names=("a", "b"), min_agree: int = MIN_AGREE)
     lines += ["", f"decision (classes agree in >= {need} of {len(c.seeds)} and the means of "
               f"{', '.join(DECIDING)} within the larger sd): use "
               + (f"the larger step ({na})" if c.use_larger else f"the smaller step ({nb})")]
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- item 3
+
+def extension_plan(results, need: int = SETTLED_NEEDED) -> tuple[list[int], bool]:
+    """(seeds to extend: those not settled, whether the campaign may stop: at least ``need``
+    settled)."""
+    if isinstance(need, bool) or not isinstance(need, (int, np.integer)) or need < 0:
+        raise ParameterError("need", need, "an integer >= 0")
+    unsettled = [r.seed for r in results if not r.settled]
+    return unsettled, len(results) - len(unsettled) >= int(need)
+
+
+def extension_text(results, need: int = SETTLED_NEEDED) -> str:
+    seeds, stop = extension_plan(results, need)
+    listed = ",".join(str(s) for s in seeds) or "none"
+    return (f"settled {len(results) - len(seeds)} of {len(results)} (need {need}): "
+            + ("stop" if stop else "extend") + f"; not settled: {listed}")
+
+
+# ----------------------------------------------------------------------------- item 5
+
+def contrast_ensembles(a, b, confidence: float = CONFIDENCE) -> dict:
+    """{group: ((k_a, n_a, lo_a, hi_a), (k_b, n_b, lo_b, hi_b), Fisher p)} for pinwheel,
+    still and other, and ``"chirality"``: (split of a, split of b) from
+    :func:`chirality_split`."""
+    out = {}
+    na, nb = len(a), len(b)
+    for group in GROUPS:
+        ka = sum(r.end.group == group for r in a)
+        kb = sum(r.end.group == group for r in b)
+        p = (float(stats.fisher_exact([[ka, na - ka], [kb, nb - kb]]).pvalue)
+             if na and nb else float("nan"))
+        out[group] = ((ka, na, *wilson_interval(ka, na, confidence)),
+                      (kb, nb, *wilson_interval(kb, nb, confidence)), p)
+    out["chirality"] = (chirality_split(a), chirality_split(b))
+    return out
+
+
+def contrast_text(a, b, names=("a", "b"), confidence: float = CONFIDENCE) -> str:
+    """Markdown of :func:`contrast_ensembles`."""
+    c = contrast_ensembles(a, b, confidence)
+    level = int(round(100 * confidence))
+    na, nb = names
+    lines = [f"| class | {na} | {nb} | Fisher exact p |", "|---|---|---|---|"]
+    for group in GROUPS:
+        (ka, ma, la, ha), (kb, mb, lb, hb), p = c[group]
+        lines.append(f"| {group} | {ka} of {ma} [{_f(la)}, {_f(ha)}] | {kb} of {mb} "
+                     f"[{_f(lb)}, {_f(hb)}] | {_f(p)} |")
+    lines.append("")
+    lines.append(f"(Wilson {level} % intervals.) Chirality of the pinwheels, ccw / cw and the "
+                 "binomial test of an even split:")
+    for name, (ccw, cw, p) in zip(names, c["chirality"]):
+        lines.append(f"- {name}: ccw {ccw}, cw {cw}, p = {_f(p)}")
     return "\n".join(lines)

@@ -18,6 +18,11 @@ For each ensemble folder (its manifest and one netCDF per replica, compacted or 
 * the classes against time (windows ending at 1000, 1500, ... T0), and with ``--figures
   DIR`` the figure ``DIR/<folder>_classes.png``.
 
+``--versus A B`` sets two ensembles of different scenes side by side (item 5: a wall scene
+against the open box): counts with Wilson intervals, Fisher's exact test per class, and the
+chirality split of each with its binomial test.  ``--need N`` (default 30) prints, per
+folder, which seeds are not settled and whether the campaign may stop (item 3).
+
 ``--compare A B`` compares two ensembles of the same seeds instead (item 2: A the larger dt):
 the classes seed by seed, the means of R, touching fraction and frequency with their spread,
 and the decision rule.  Thresholds of the rule can be changed by name (``--window``,
@@ -25,6 +30,7 @@ and the decision rule.  Thresholds of the rule can be changed by name (``--windo
 
     python -m studies.campaign_table FOLDER [FOLDER ...] [--figures DIR] [--no-timeline]
     python -m studies.campaign_table --compare FOLDER_A FOLDER_B
+    python -m studies.campaign_table --versus WALLS OPEN
 """
 
 from __future__ import annotations
@@ -33,8 +39,9 @@ import argparse
 from pathlib import Path
 
 from analysis.assembly import AssemblyRule, cycle_clusters, make_rule
-from analysis.campaign import (SETTLE_LAG, TIMELINE_FIRST, TIMELINE_STEP, class_timeline,
-                               compare_ensembles, comparison_text, load_replicas,
+from analysis.campaign import (SETTLE_LAG, SETTLED_NEEDED, TIMELINE_FIRST, TIMELINE_STEP,
+                               class_timeline, compare_ensembles, comparison_text, contrast_text,
+                               extension_text, load_replicas,
                                plot_class_timeline, seed_results, seed_table, summary_text,
                                timeline_text)
 
@@ -65,7 +72,7 @@ def rule_clusters(ds) -> str:
 
 def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline: bool = True,
                   figures=None, first: float = TIMELINE_FIRST, step: float = TIMELINE_STEP,
-                  old: bool = True) -> str:
+                  old: bool = True, need: int = SETTLED_NEEDED) -> str:
     replicas = load_replicas(folder)
     results = seed_results(replicas, rule, lag)
     cells = {seed: old_rules(ds) for seed, ds in replicas} if old else {}
@@ -74,7 +81,8 @@ def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline:
     name = Path(folder).name
     t_end = max(float(ds["time"].values[-1]) for _, ds in replicas)
     parts = [f"## {name}: {len(replicas)} replica(s), up to {t_end:.0f} T0", "",
-             seed_table(results, cells), "", summary_text(results)]
+             seed_table(results, cells), "", summary_text(results), "",
+             "extension (item 3): " + extension_text(results, need)]
     if timeline:
         ends, rows = class_timeline(replicas, rule, first, step)
         parts += ["", timeline_text(ends, rows)]
@@ -91,6 +99,10 @@ def main(argv=None):
     ap.add_argument("folders", nargs="*")
     ap.add_argument("--compare", nargs=2, metavar=("A", "B"),
                     help="compare two ensembles of the same seeds (A: the larger dt)")
+    ap.add_argument("--versus", nargs=2, metavar=("A", "B"),
+                    help="two ensembles of different scenes side by side (item 5)")
+    ap.add_argument("--need", type=int, default=SETTLED_NEEDED,
+                    help="settled replicas the campaign needs before it stops (item 3)")
     ap.add_argument("--lag", type=float, default=SETTLE_LAG)
     ap.add_argument("--first", type=float, default=TIMELINE_FIRST)
     ap.add_argument("--step", type=float, default=TIMELINE_STEP)
@@ -109,11 +121,17 @@ def main(argv=None):
         rb = seed_results(load_replicas(b), rule, args.lag)
         print(comparison_text(compare_ensembles(ra, rb), (Path(a).name, Path(b).name)))
         return
+    if args.versus:
+        a, b = args.versus
+        ra = seed_results(load_replicas(a), rule, args.lag)
+        rb = seed_results(load_replicas(b), rule, args.lag)
+        print(contrast_text(ra, rb, (Path(a).name, Path(b).name)))
+        return
     if not args.folders:
-        ap.error("give at least one FOLDER, or --compare A B")
+        ap.error("give at least one FOLDER, or --compare A B, or --versus A B")
     for folder in args.folders:
         print(folder_report(folder, rule, args.lag, not args.no_timeline, args.figures,
-                            args.first, args.step, not args.no_old))
+                            args.first, args.step, not args.no_old, args.need))
         print()
 
 

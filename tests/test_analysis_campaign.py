@@ -173,9 +173,12 @@ def test_the_study_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "| 0 | pinwheel | pinwheel | True |" in out and "| 1 | still | still | True |" in out
     assert "old: ring state" in out
+    assert "extension (item 3): settled 2 of 2 (need 30): extend; not settled: none" in out
     assert (tmp_path / "fig" / "point_classes.png").stat().st_size > 1000
     main(["--compare", str(folder), str(folder)])
     assert "classes agree in 2 of 2 seeds" in capsys.readouterr().out
+    main(["--versus", str(folder), str(folder)])
+    assert "| pinwheel | 1 of 2 " in capsys.readouterr().out
     with pytest.raises(ParameterError):
         main([str(folder), "--assembled-fraction", "2"])
 
@@ -195,3 +198,31 @@ def test_analyze_prints_the_assembly_rule_for_squares_with_gaps(tmp_path):
     _square().drop_vars("surface_gap").to_netcdf(no_gaps / "y.nc")
     text, _ = analyze([no_gaps], figures=False, echo=False)
     assert "assembly replica" not in text and "assembly rule" not in text
+
+
+def test_the_extension_plan_lists_the_seeds_not_settled():
+    from analysis.campaign import extension_plan, extension_text
+    results = [SeedResult(k, _verdict("still"), _verdict("still" if k < 30 else "pinwheel"))
+               for k in range(32)]
+    assert extension_plan(results) == ([30, 31], True)
+    assert extension_plan(results, need=31) == ([30, 31], False)
+    assert extension_text(results) == "settled 30 of 32 (need 30): stop; not settled: 30,31"
+    with pytest.raises(ParameterError):
+        extension_plan(results, need=-1)
+
+
+def test_two_scenes_are_contrasted_with_fishers_exact_test():
+    from analysis.campaign import contrast_ensembles, contrast_text
+    walls = _results(["pinwheel"] * 10 + ["still"] * 6, chirality="cw")
+    open_box = _results(["pinwheel"] * 2 + ["still"] * 14)
+    c = contrast_ensembles(walls, open_box)
+    (ka, na, lo, hi), (kb, nb, _, _), p = c["pinwheel"]
+    assert (ka, na, kb, nb) == (10, 16, 2, 16)
+    assert (lo, hi) == pytest.approx(_wilson(10, 16), abs=1e-9)
+    # hypergeometric by hand: 12 pinwheels among 32, 16 in each scene; the two-sided p sums
+    # the tables at most as likely as the one seen (10 or more, or 2 or fewer, in the walls)
+    def h(k):
+        return math.comb(12, k) * math.comb(20, 16 - k) / math.comb(32, 16)
+    assert p == pytest.approx(sum(h(k) for k in (0, 1, 2, 10, 11, 12)), rel=1e-9)
+    assert c["chirality"][0][:2] == (0, 10) and c["chirality"][0][2] == pytest.approx(2 / 1024)
+    assert "| pinwheel | 10 of 16 " in contrast_text(walls, open_box, ("walls", "open"))
