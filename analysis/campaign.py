@@ -33,7 +33,8 @@ of the seeds compared and, for each of R, the cycle touching fraction and the fr
 ``|mean_a - mean_b| <= max(sd_a, sd_b)``; otherwise the smaller.
 
 Item 3's extension rule (:func:`extension_plan`): the seeds not settled are the ones to
-extend; the campaign stops when at least ``need`` (:data:`SETTLED_NEEDED` = 30) are settled.
+extend; the campaign stops when at least ``need`` (:data:`SETTLED_NEEDED` = 30) are settled
+(all of them in an ensemble of fewer replicas).
 
 Two ensembles of different scenes (item 5: a wall scene against the open box,
 :func:`contrast_ensembles`): each class's count and fraction with its Wilson interval in both,
@@ -388,17 +389,18 @@ def comparison_text(c: Comparison, names=("a", "b"), min_agree: int = MIN_AGREE)
 
 def extension_plan(results, need: int = SETTLED_NEEDED) -> tuple[list[int], bool]:
     """(seeds to extend: those not settled, whether the campaign may stop: at least ``need``
-    settled)."""
+    settled, or all of them in an ensemble of fewer than ``need`` replicas)."""
     if isinstance(need, bool) or not isinstance(need, (int, np.integer)) or need < 0:
         raise ParameterError("need", need, "an integer >= 0")
     unsettled = [r.seed for r in results if not r.settled]
-    return unsettled, len(results) - len(unsettled) >= int(need)
+    return unsettled, len(results) - len(unsettled) >= min(int(need), len(results))
 
 
 def extension_text(results, need: int = SETTLED_NEEDED) -> str:
     seeds, stop = extension_plan(results, need)
     listed = ",".join(str(s) for s in seeds) or "none"
-    return (f"settled {len(results) - len(seeds)} of {len(results)} (need {need}): "
+    return (f"settled {len(results) - len(seeds)} of {len(results)} "
+            f"(need {min(int(need), len(results))}): "
             + ("stop" if stop else "extend") + f"; not settled: {listed}")
 
 

@@ -173,7 +173,7 @@ def test_the_study_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "| 0 | pinwheel | pinwheel | True |" in out and "| 1 | still | still | True |" in out
     assert "old: ring state" in out
-    assert "extension (item 3): settled 2 of 2 (need 30): extend; not settled: none" in out
+    assert "extension (item 3): settled 2 of 2 (need 2): stop; not settled: none" in out
     assert (tmp_path / "fig" / "point_classes.png").stat().st_size > 1000
     main(["--compare", str(folder), str(folder)])
     assert "classes agree in 2 of 2 seeds" in capsys.readouterr().out
@@ -206,6 +206,7 @@ def test_the_extension_plan_lists_the_seeds_not_settled():
                for k in range(32)]
     assert extension_plan(results) == ([30, 31], True)
     assert extension_plan(results, need=31) == ([30, 31], False)
+    assert extension_plan(results[:29], need=30) == ([], True)     # fewer than 30: all settled
     assert extension_text(results) == "settled 30 of 32 (need 30): stop; not settled: 30,31"
     with pytest.raises(ParameterError):
         extension_plan(results, need=-1)
