@@ -302,6 +302,7 @@ def plot_class_timeline(ends, rows, path, title: str = ""):
     bottom.set_xlabel("end of the window judged (T0)")
     bottom.legend(fontsize=7)
     fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return Path(path)
 

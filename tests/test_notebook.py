@@ -37,6 +37,9 @@ def test_pinwheel_notebook_executes(tmp_path, monkeypatch):
     assert (tmp_path / "figures" / "regime_map.png").is_file()
     assert "ring last 2000 T0 of 32 replica(s)" in namespace["timeline_text"]
     assert (tmp_path / "figures" / "ring_timeline.png").is_file()
+    # the assembly rule of issue 29 on the kept files
+    assert "| pinwheel | 9 | 0.281 | [0.156, 0.454] |" in namespace["rule_text"]
+    assert (tmp_path / "figures" / "classes_over_time.png").is_file()
 
 
 @pytest.mark.slow
