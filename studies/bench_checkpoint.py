@@ -120,9 +120,28 @@ def main(argv=None):
             for _ in range(args.repeats)]
     r = summary(runs)
     print(describe(args.label, r), flush=True)
+    ceiling_line(args.checkpoint)
     if args.profile > 0:
         profile_kernels(args.checkpoint, args.profile, args.dt)
     return r
+
+
+def ceiling_line(path):
+    """The mechanics pass against the ceiling of :mod:`studies.mechanics_ceiling` (only
+    with code that has it)."""
+    try:
+        from studies.mechanics_ceiling import ceiling, pass_rate
+    except ImportError:
+        return
+    from chemotaxis.checkpoint import load_checkpoint
+    world, _, _ = load_checkpoint(path)
+    world._mechanics_state()
+    for full, kind in ((False, "force-only"), (True, "full")):
+        rate, best = pass_rate(world, full)
+        top = ceiling(kind)
+        print(f"  {kind} pass: {1e6 * best:.0f} us, {rate:.2f} GFlop/s, {100 * rate / top:.0f} % "
+              f"of a plain kernel of its intensity ({top:.2f} GFlop/s), load "
+              f"{os.getloadavg()[0]:.2f}", flush=True)
 
 
 def profile_kernels(path, span, dt=None):

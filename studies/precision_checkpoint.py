@@ -1,0 +1,92 @@
+"""Accuracy of a world's step from a checkpoint: one run, its records, and its errors
+against a reference run.
+
+Runs ``span`` T0 from a checkpoint at ``--dt`` (the checkpoint's step when not given),
+recording gel 0's mean v and centroid every ``record_every`` T0, and saves them to
+``--out`` (``.npz``).  With ``--reference FILE`` (an ``.npz`` of the same kind at a small
+dt) it prints the errors of :mod:`studies.work_precision`: the period of gel 0's mean v
+(mean interval between upward crossings after the first) and the largest distance
+between the two centroid paths, with the wall time and the load average.  Uses only
+:func:`chemotaxis.checkpoint.load_checkpoint` and :meth:`World.run`, so an older checkout
+runs the same file (``PYTHONPATH=/old python studies/precision_checkpoint.py ...``)::
+
+    python -m studies.precision_checkpoint CKPT --dt 0.015625 --out ref.npz
+    python -m studies.precision_checkpoint CKPT --dt 0.125 --out new.npz --reference ref.npz
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numba
+import numpy as np
+
+
+def upward_crossings(t, v):
+    """Times where ``v`` crosses its mean upwards, by linear interpolation."""
+    x = v - v.mean()
+    i = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    return t[i] - x[i] * (t[i + 1] - t[i]) / (x[i + 1] - x[i])
+
+
+def period(t, v):
+    cx = upward_crossings(t, v)
+    return float(np.diff(cx[1:]).mean())
+
+
+def run(path, span, dt=None, record_every=0.25):
+    from chemotaxis.checkpoint import load_checkpoint
+    world, _, _ = load_checkpoint(path)
+    if dt is not None and dt != world.dt:
+        world.step_count = int(round(world.time / dt))
+        world.dt = float(dt)
+        world.time = world.step_count * world.dt
+        world.invalidate_state()
+    rows = []
+
+    def rec(w):
+        g = w.gels[0]
+        rows.append((w.time, g.chemistry.record(g)["mean_v"], *g.centroid))
+
+    start = time.perf_counter()
+    world.run(world.time + span, max(world.dt, record_every), rec)
+    wall = time.perf_counter() - start
+    a = np.array(rows)
+    return {"t": a[:, 0], "v": a[:, 1], "centroid": a[:, 2:5], "wall": wall,
+            "steps": world.step_count, "dt": world.dt}
+
+
+def errors(run_, ref):
+    n = min(len(run_["t"]), len(ref["t"]))
+    assert np.allclose(run_["t"][:n], ref["t"][:n]), "records at different times"
+    p, p_ref = period(run_["t"][:n], run_["v"][:n]), period(ref["t"][:n], ref["v"][:n])
+    drift = np.linalg.norm(run_["centroid"][:n] - ref["centroid"][:n], axis=1).max()
+    return abs(p - p_ref) / p_ref, float(drift), p_ref
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint")
+    ap.add_argument("--span", type=float, default=200.0)
+    ap.add_argument("--dt", type=float, default=None)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--reference", default=None)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--label", default="")
+    args = ap.parse_args(argv)
+    numba.set_num_threads(args.threads)
+    r = run(args.checkpoint, args.span, args.dt)
+    np.savez(args.out, **r)
+    line = (f"{args.label:>8} dt {r['dt']:.5g}: {args.span:.0f} T0 in {r['wall']:.1f} s "
+            f"({60 * args.span / r['wall']:.0f} T0/min), load {os.getloadavg()[0]:.2f}")
+    if args.reference:
+        ref = dict(np.load(args.reference))
+        rel, drift, p_ref = errors(r, ref)
+        line += f" | period error {rel:.2e} (ref period {p_ref:.3f}), centroid error {drift:.2e} L0"
+    print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
