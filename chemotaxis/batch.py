@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from chemotaxis.batch_mechanics import batch_mechanics
+from chemotaxis.batch_mechanics import FORCES, FULL, PRESSURE, batch_mechanics
 from chemotaxis.exchange import (STATUS_BLOCKED, probe_stencils, solution_fluxes,
                                  spread_to_grid)
 from gels.bz import BZChemistry
@@ -286,7 +286,9 @@ class GelBatch:
     their contact forces and exchange arrays are stacked too.
     """
 
-    node_force = node_phi = None  # work arrays of the mechanics pass (made on first use)
+    # work arrays of the mechanics pass (made on first use, left out of checkpoints)
+    node_force = node_phi = corner_f1 = corner_faces = None
+    _parts_current = False  # corner_f1 / corner_faces belong to the current nodes
 
     def __init__(self, slots):
         self.slots = list(slots)
@@ -423,7 +425,8 @@ class GelBatch:
     def velocity(self, with_extra):
         """Every gel's :meth:`gels.Gel.compute_velocity` with the full geometry
         (:func:`chemotaxis.batch_mechanics.batch_mechanics`)."""
-        self._mechanics(with_extra, True)
+        self._mechanics(with_extra, FULL)
+        self._parts_current = True
         for g in self.gels:
             g.geometry_current = True
 
@@ -431,22 +434,46 @@ class GelBatch:
         """The node velocities of the current positions and W, force-only: the face
         vectors, centroids and corner Jacobians stay those of the last full pass
         (:meth:`velocity`), so the gels' geometry is marked stale."""
-        self._mechanics(with_extra, False)
+        self._mechanics(with_extra, FORCES)
+        self._parts_current = False
         for g in self.gels:
             g.geometry_current = False
 
-    def _mechanics(self, with_extra, full):
-        n = int(self.node_start[-1])
-        if self.node_force is None or self.node_force.shape[0] != n:  # a batch from before
+    def pressure_only(self, with_extra):
+        """The node velocities after a change of W at the nodes of the last full pass
+        (:meth:`velocity`), from its stored volumes and W-free corner forces: the same
+        numbers as a full pass.  Without such a pass since the nodes last moved (or after
+        a restore) it takes a full pass."""
+        if not self._parts_current or self.corner_f1 is None:
+            self.velocity(with_extra)
+            return
+        self._mechanics(with_extra, PRESSURE)
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        for name in self._WORK:  # work arrays, remade on first use
+            state.pop(name, None)
+        state.pop("_parts_current", None)
+        return state
+
+    _WORK = ("node_force", "node_phi", "corner_f1", "corner_faces")
+
+    def _mechanics(self, with_extra, kind):
+        n, e = int(self.node_start[-1]), int(self.element_start[-1])
+        if self.node_force is None or self.node_force.shape[0] != n:  # restored, or new
             self.node_force = np.zeros((n, 3))
             self.node_phi = np.zeros(n)
+        if self.corner_f1 is None or self.corner_f1.shape[0] != e:
+            self.corner_f1 = np.zeros((e, 8, 3))
+            self.corner_faces = np.zeros((e, 8, 3))
         batch_mechanics(self.node_start, self.element_start, self.node_positions,
                         self.element_nodes, self.W, self.pi_factor, 2, self.chi0, self.chi1,
                         self.c0v0, self.phi0, self.lambda0, self.node_element_start,
-                        self.extra_force if with_extra else _NO_FORCE, self.floor_mode, full,
+                        self.extra_force if with_extra else _NO_FORCE, self.floor_mode, kind,
                         self.face_area_vectors, self.element_volume, self.element_centroid,
                         self.element_phi, self.element_pressure, self.element_min_jacobian,
-                        self.node_force, self.node_phi, self.node_velocity)
+                        self.corner_f1, self.corner_faces, self.node_force, self.node_phi,
+                        self.node_velocity)
 
     def mechanical_rates(self, with_extra, seed=0):
         """:func:`gels.checks.mechanical_rates` of every gel, one force-only pass per
@@ -462,12 +489,14 @@ class GelBatch:
     def move(self, h):
         """``r += h v`` for every gel (:meth:`gels.Gel.move_nodes`)."""
         self.node_positions += h * self.node_velocity
+        self._parts_current = False
         for g in self.gels:
             g.geometry_current = False
 
     def set_positions(self, positions):
         """Copy ``positions`` into every gel's nodes (their geometry goes stale)."""
         np.copyto(self.node_positions, positions)
+        self._parts_current = False
         for g in self.gels:
             g.geometry_current = False
 

@@ -12,18 +12,24 @@ is taken in the order of the two-pass :func:`gels.mechanics.gather_one`: the sam
 the lone gel's :func:`gels.mechanics.element_forces` with
 :func:`gels.mechanics.gather_node_velocity` (tested).
 
-Two kinds of pass, chosen by ``full``:
+Three kinds of pass, chosen by ``kind``:
 
-* **full**: everything a reader of the geometry needs as well, stored per element: the
-  face area vectors, the centroid and the smallest corner Jacobian.  The world takes it
-  where the checks, the occupancy, the exchange, the chemistry or the recorder read the
-  geometry (once after each half move of the symmetric step).
-* **force-only**: the face vectors stay in a per-gel scratch and neither the centroid
-  nor the Jacobians are computed; volume, phi and pressure are stored (the mobility reads
-  phi).  The RKC2 stages, the parts of a move, the velocities after a change of W at
-  fixed nodes and the power iterations of the limits need only the velocities.  After a
-  force-only pass at other positions the stored face vectors, centroids and Jacobians
-  belong to the last full pass; the world takes a full pass before anything reads them.
+* **full** (:data:`FULL`): everything a reader of the geometry needs as well, stored per
+  element: the face area vectors, the centroid and the smallest corner Jacobian, and each
+  corner's F1 share and face sum (the parts of its force that do not depend on W).  The
+  world takes it where the checks, the occupancy, the exchange, the chemistry or the
+  recorder read the geometry (once after each half move of the symmetric step).
+* **force-only** (:data:`FORCES`): the face vectors stay in a per-gel scratch and neither
+  the centroid nor the Jacobians are computed; volume, phi and pressure are stored (the
+  mobility reads phi).  The RKC2 stages, the parts of a move and the power iterations of
+  the limits need only the velocities.  After a force-only pass at other positions the
+  stored geometry belongs to the last full pass; the world takes a full pass before
+  anything reads it.
+* **pressure-only** (:data:`PRESSURE`): the nodes have not moved since the last full pass,
+  only W has (the chemistry's stages): the pressure of every element from its stored
+  volume and the new W, and each corner's force ``F1 share + P/4 face sum`` from the
+  stored parts, summed as the full pass sums them, so the same bits as a full pass at
+  these nodes, for a tenth of its work.
 
 Cost per element (counted in ``studies.bench_checkpoint``'s ceiling): a force-only pass
 reads 24 coordinates and W and writes 3 element numbers and 24 node sums.
@@ -35,32 +41,40 @@ import numpy as np
 from numba import njit, prange
 
 from gels.constitutive import mobility
-from gels.mechanics import (corner_share, element_state, faces_and_volume, load_corners,
-                            min_corner_jacobian)
+from gels.mechanics import (corner_parts, corner_share, element_state, faces_and_volume,
+                            load_corners, min_corner_jacobian)
+
+
+#: the kinds of pass (module docstring)
+FORCES, FULL, PRESSURE = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
 def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi_power, chi0,
                   chi1, c0v0, phi0, lambda0, node_element_start, extra_force, has_extra,
-                  floor_mode, full, face_area_vectors, element_volume, element_centroid,
-                  element_phi, element_pressure, element_min_jacobian, node_force, node_phi,
-                  node_velocity):
+                  floor_mode, kind, face_area_vectors, element_volume, element_centroid,
+                  element_phi, element_pressure, element_min_jacobian, corner_f1,
+                  corner_faces, node_force, node_phi, node_velocity):
     """One gel of :func:`batch_mechanics`: nodes ``n0:n1``, elements ``m0:m1`` (stacked
     numbering), ``pi_c = W[m] pi_scale`` with power ``pi_power``."""
     c = np.empty((8, 3))
     scratch = np.empty((6, 3))
     k = c0v0 / 12.0
+    full = kind == FULL
     for n in range(n0, n1):
         node_force[n, 0] = 0.0
         node_force[n, 1] = 0.0
         node_force[n, 2] = 0.0
         node_phi[n] = 0.0
     for m in range(m0, m1):
-        load_corners(node_positions, element_nodes, m, c)
-        fa = face_area_vectors[m] if full else scratch
-        vol = faces_and_volume(c, fa)
+        if kind == PRESSURE:
+            vol = element_volume[m]
+        else:
+            load_corners(node_positions, element_nodes, m, c)
+            fa = face_area_vectors[m] if full else scratch
+            vol = faces_and_volume(c, fa)
+            element_volume[m] = vol
         p, pres = element_state(vol, True, W[m] * pi_scale, pi_power, chi0, chi1, c0v0, phi0)
-        element_volume[m] = vol
         element_phi[m] = p
         element_pressure[m] = pres
         if full:
@@ -77,7 +91,23 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
             element_min_jacobian[m] = min_corner_jacobian(c)
         q = 0.25 * pres
         for l in range(8):
-            fx, fy, fz = corner_share(c, fa, l, k, q)
+            if kind == PRESSURE:
+                fx = corner_f1[m, l, 0] + q * corner_faces[m, l, 0]
+                fy = corner_f1[m, l, 1] + q * corner_faces[m, l, 1]
+                fz = corner_f1[m, l, 2] + q * corner_faces[m, l, 2]
+            elif full:
+                f1x, f1y, f1z, gx, gy, gz = corner_parts(c, fa, l, k)
+                corner_f1[m, l, 0] = f1x
+                corner_f1[m, l, 1] = f1y
+                corner_f1[m, l, 2] = f1z
+                corner_faces[m, l, 0] = gx
+                corner_faces[m, l, 1] = gy
+                corner_faces[m, l, 2] = gz
+                fx = f1x + q * gx
+                fy = f1y + q * gy
+                fz = f1z + q * gz
+            else:
+                fx, fy, fz = corner_share(c, fa, l, k, q)
             n = element_nodes[m, l]
             node_force[n, 0] += fx
             node_force[n, 1] += fy
@@ -102,24 +132,27 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
 @njit(cache=True, parallel=True)
 def batch_mechanics(node_start, element_start, node_positions, element_nodes, W, pi_factor,
                     pi_power, chi0, chi1, c0v0, phi0, lambda0, node_element_start, extra_force,
-                    floor_mode, full, face_area_vectors, element_volume, element_centroid,
-                    element_phi, element_pressure, element_min_jacobian, node_force, node_phi,
-                    node_velocity):
+                    floor_mode, kind, face_area_vectors, element_volume, element_centroid,
+                    element_phi, element_pressure, element_min_jacobian, corner_f1,
+                    corner_faces, node_force, node_phi, node_velocity):
     """:meth:`gels.Gel.compute_velocity` of every gel (BZ interaction, no filaments), in
-    one pass per gel (module docstring; ``full`` false: force-only).
+    one pass per gel of the given ``kind`` (module docstring).
 
     Stacked arrays in one numbering: nodes of gel g in rows
     ``node_start[g]:node_start[g+1]``, elements in ``element_start[g]:...``;
     ``element_nodes`` and the CSR pointer ``node_element_start`` point into the stacks.
     ``pi_c = W * pi_factor[g]`` with power ``pi_power`` (``chi* W / phi0`` and 2 for BZ).
     ``extra_force (N, 3)`` or ``(0, 3)``; ``floor_mode`` per node: 0 free, 1 zero z
-    velocity, 2 anchored.  ``node_force (N, 3)`` and ``node_phi (N,)`` are work arrays.
+    velocity, 2 anchored.  ``corner_f1`` and ``corner_faces (E, 8, 3)`` hold the W-free
+    parts of the corner forces (written by a full pass, read by a pressure-only one);
+    ``node_force (N, 3)`` and ``node_phi (N,)`` are work arrays.
     """
     has_extra = extra_force.shape[0] > 0
     for g in prange(node_start.shape[0] - 1):
         gel_mechanics(node_positions, element_nodes, node_start[g], node_start[g + 1],
                       element_start[g], element_start[g + 1], W, pi_factor[g], pi_power,
                       chi0[g], chi1[g], c0v0[g], phi0[g], lambda0[g], node_element_start,
-                      extra_force, has_extra, floor_mode, full, face_area_vectors,
+                      extra_force, has_extra, floor_mode, kind, face_area_vectors,
                       element_volume, element_centroid, element_phi, element_pressure,
-                      element_min_jacobian, node_force, node_phi, node_velocity)
+                      element_min_jacobian, corner_f1, corner_faces, node_force, node_phi,
+                      node_velocity)

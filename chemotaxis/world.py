@@ -414,22 +414,28 @@ class World:
         return self._well_rate_bound
 
     # -- stepping ------------------------------------------------------------------------------
-    def _mechanics_state(self, full=True):
-        """Contact forces and node velocities of the current nodes and W; ``full`` false
-        takes the force-only pass (:meth:`GelBatch.forces_only`): for the RKC2 stages and
-        for a change of W at fixed nodes, where nothing reads the geometry before the next
-        full pass."""
+    def _mechanics_state(self, kind="full"):
+        """Contact forces and node velocities of the current nodes and W.
+
+        ``kind``: ``"full"`` also measures the geometry (:meth:`GelBatch.velocity`);
+        ``"forces"`` only the velocities (:meth:`GelBatch.forces_only`), for the RKC2 stages
+        and the parts of a move, where nothing reads the geometry before the next full
+        pass; ``"pressure"`` after a change of W at the nodes of the last full pass (the
+        chemistry's stages): the contact forces of those nodes stand, and the velocities
+        come from the stored W-free parts (:meth:`GelBatch.pressure_only`)."""
         t0 = _time.perf_counter()
         b = self._batch
-        if self.contact is not None:
+        if self.contact is not None and kind != "pressure":
             self.contact.forces(b.node_positions, b.node_start, b.triangles, b.triangle_start,
                                 b.surface_nodes, b.surface_node_start, b.extra_force)
             self.work["contact_items"] = self.contact.last_close_work
         t1 = _time.perf_counter()
-        if full:
+        if kind == "full":
             b.velocity(self.contact is not None)
-        else:
+        elif kind == "forces":
             b.forces_only(self.contact is not None)
+        else:
+            b.pressure_only(self.contact is not None)
         if self.hold_nodes:  # held in place: at rest, so no solvent flows either
             b.node_velocity[:] = 0.0
         t2 = _time.perf_counter()
@@ -526,7 +532,7 @@ class World:
         h = self.dt / self.n_sub
         for sub in range(0 if self.hold_nodes else self.n_sub):
             if sub > 0:
-                self._mechanics_state(full=False)
+                self._mechanics_state("forces")
             batch.move(h)
         self._state_current = False
         t4 = _t.perf_counter()
@@ -570,7 +576,7 @@ class World:
             self.update_occupancy()
         t2 = _t.perf_counter()
         reaction_gels = self._chemistry_imex()
-        self._mechanics_state(full=False)  # the velocities of the new W start the second half
+        self._mechanics_state("pressure")  # the velocities of the new W start the second half
         self._move_rkc(half)
         self._mechanics_state()
         self._state_current = True
@@ -617,7 +623,7 @@ class World:
         # nodes and the occupancy stay put, but the node velocities (the solvent's flow
         # in the transport and through the surface) follow W: they are evaluated at Y2
         # (the nodes have not moved since the last full pass: its geometry stands)
-        self._mechanics_state(full=False)
+        self._mechanics_state("pressure")
         self.exchange(spread=False)
         U = batch.U
         np.multiply(T1, delta * dt, out=U)
@@ -675,7 +681,7 @@ class World:
         self.max_substeps_used = max(self.max_substeps_used, s * parts)
         for part in range(parts):
             if part > 0:
-                self._mechanics_state(full=False)
+                self._mechanics_state("forces")
             self._rkc_step(h, s)
 
     def _rkc_step(self, h, s):
@@ -692,7 +698,7 @@ class World:
         prev += y0
         for j in range(2, s + 1):
             b.set_positions(prev)
-            self._mechanics_state(full=False)
+            self._mechanics_state("forces")
             f = b.node_velocity
             # Y_j into prev2 (it holds Y_{j-2}, read once here)
             rkc_stage_combination(prev2, y0, prev, f, f0, nu[j], 1.0 - mu[j] - nu[j], mu[j],

@@ -142,10 +142,10 @@ def min_corner_jacobian(c):
 
 
 @njit(cache=True, inline="always")
-def corner_share(c, fa, l, k, q):
-    """The F1 + F2 that an element exerts on its corner l: ``k sum_p (r_p - r_l)`` over
-    the four partners plus ``q`` times the sum of the three faces at l (``k = c0v0 / 12``,
-    ``q = P / 4``).
+def corner_parts(c, fa, l, k):
+    """The two parts of the force an element exerts on its corner l: the F1 share
+    ``k sum_p (r_p - r_l)`` over the four partners (``k = c0v0 / 12``) and the sum of the
+    three faces at l, which the pressure multiplies (``F2 share = P/4 face sum``).
 
     Equation: docs/model.md, "Forces".
     """
@@ -165,7 +165,15 @@ def corner_share(c, fa, l, k, q):
         gx += fa[f, 0]
         gy += fa[f, 1]
         gz += fa[f, 2]
-    return k * fx + q * gx, k * fy + q * gy, k * fz + q * gz
+    return k * fx, k * fy, k * fz, gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def corner_share(c, fa, l, k, q):
+    """The F1 + F2 that an element exerts on its corner l, ``F1 share + q face sum``
+    (:func:`corner_parts`, ``q = P / 4``)."""
+    f1x, f1y, f1z, gx, gy, gz = corner_parts(c, fa, l, k)
+    return f1x + q * gx, f1y + q * gy, f1z + q * gz
 
 
 @njit(cache=True, inline="always")

@@ -5,7 +5,7 @@ nearest distance the contact search reports, and the move's contact charge built
 import numpy as np
 import pytest
 
-from chemotaxis.batch_mechanics import batch_mechanics
+from chemotaxis.batch_mechanics import FORCES, FULL, PRESSURE, batch_mechanics
 from chemotaxis.contact import Contact
 from chemotaxis.world import NEAR_GUARD, World
 from gels import Gel, GelParams, box_mesh, reference
@@ -43,21 +43,25 @@ def _stacks(gels):
     return ns, es, np.ascontiguousarray(en, dtype=np.int64), nes, floor
 
 
-def _run_pass(gels, extra, full):
+def _run_pass(gels, extra, kind, out=None):
+    """One :func:`batch_mechanics` pass of ``kind`` over ``gels``; ``out`` the arrays of an
+    earlier pass to continue from (a pressure-only pass reads them)."""
     ns, es, en, nes, floor = _stacks(gels)
     nn, ne = int(ns[-1]), int(es[-1])
     pos = np.concatenate([g.node_positions for g in gels])
     W = np.concatenate([g.chemistry.W for g in gels])
     per = lambda f: np.array([f(g) for g in gels], dtype=np.float64)  # noqa: E731
-    out = {"fa": np.full((ne, 6, 3), np.nan), "vol": np.zeros(ne), "cen": np.full((ne, 3), np.nan),
-           "phi": np.zeros(ne), "pres": np.zeros(ne), "jac": np.full(ne, np.nan),
-           "v": np.zeros((nn, 3))}
+    if out is None:
+        out = {"fa": np.full((ne, 6, 3), np.nan), "vol": np.zeros(ne),
+               "cen": np.full((ne, 3), np.nan), "phi": np.zeros(ne), "pres": np.zeros(ne),
+               "jac": np.full(ne, np.nan), "f1": np.zeros((ne, 8, 3)),
+               "faces": np.zeros((ne, 8, 3)), "v": np.zeros((nn, 3))}
     batch_mechanics(ns, es, pos, en, W, per(lambda g: g.chemistry.params.chi_star / g.params.phi0),
                     2, per(lambda g: g.params.chi0), per(lambda g: g.params.chi1),
                     per(lambda g: g.params.c0v0), per(lambda g: g.params.phi0),
-                    per(lambda g: g.params.lambda0), nes, extra, floor, full, out["fa"],
-                    out["vol"], out["cen"], out["phi"], out["pres"], out["jac"],
-                    np.zeros((nn, 3)), np.zeros(nn), out["v"])
+                    per(lambda g: g.params.lambda0), nes, extra, floor, kind, out["fa"],
+                    out["vol"], out["cen"], out["phi"], out["pres"], out["jac"], out["f1"],
+                    out["faces"], np.zeros((nn, 3)), np.zeros(nn), out["v"])
     return out, ns, es
 
 
@@ -70,8 +74,8 @@ def test_one_pass_gives_the_lone_gels_two_pass_numbers_bit_for_bit(with_extra):
     rng = np.random.default_rng(7)
     nn = sum(g.mesh.n_nodes for g in gels)
     extra = 1e-3 * rng.standard_normal((nn, 3)) if with_extra else np.zeros((0, 3))
-    full, ns, es = _run_pass(gels, extra, True)
-    lean, _, _ = _run_pass(gels, extra, False)
+    full, ns, es = _run_pass(gels, extra, FULL)
+    lean, _, _ = _run_pass(gels, extra, FORCES)
     for i, g in enumerate(gels):
         v = g.compute_velocity(extra[ns[i]:ns[i + 1]] if with_extra else None)
         n, e = slice(ns[i], ns[i + 1]), slice(es[i], es[i + 1])
@@ -88,9 +92,27 @@ def test_one_pass_gives_the_lone_gels_two_pass_numbers_bit_for_bit(with_extra):
     assert np.isnan(lean["jac"]).all()
 
 
+def test_pressure_only_pass_after_a_change_of_w_is_the_full_pass_bit_for_bit():
+    """W changes at fixed nodes (the chemistry's stages): the pressure-only pass from the
+    stored volumes and W-free corner parts gives the full pass's velocities exactly."""
+    gels = [_gel((4, 5, 3), 0.0, 21), _gel((3, 4, 4), 12.0, 22)]
+    rng = np.random.default_rng(8)
+    extra = 1e-3 * rng.standard_normal((sum(g.mesh.n_nodes for g in gels), 3))
+    first, _, _ = _run_pass(gels, extra, FULL)
+    before = first["v"].copy()
+    for g in gels:
+        g.chemistry.W[:] *= rng.uniform(0.3, 2.0, g.chemistry.W.shape)
+    again, _, _ = _run_pass(gels, extra, FULL)
+    first["v"][:] = np.nan
+    quick, _, _ = _run_pass(gels, extra, PRESSURE, out=first)
+    assert np.array_equal(quick["v"], again["v"])
+    assert np.array_equal(quick["pres"], again["pres"])
+    assert np.abs(again["v"] - before).max() > 1e-3 * np.abs(before).max()  # W mattered
+
+
 def test_one_pass_matches_the_numpy_oracle_to_round_off():
     gel = _gel((4, 4, 3), 0.0, 5)
-    out, _, _ = _run_pass([gel], np.zeros((0, 3)), False)
+    out, _, _ = _run_pass([gel], np.zeros((0, 3)), FORCES)
     p, en = gel.params, gel.mesh.element_nodes
     areas, volume, _ = reference.element_geometry(gel.node_positions, en)
     phi = p.phi0 / volume
