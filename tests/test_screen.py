@@ -3,7 +3,8 @@ every point as a resumable ensemble, writes the regime table and figure, resumes
 rerunning finished replicas, extends with ``--t-end``, and refuses a changed screen.
 
 The tiny screen: two 4^3-node gels in the box of "gel-in-solution", 2 points x 1 seed,
-to t = 3 T0 and extended to 4 T0, on one local worker.
+to t = 8 T0 (the breathing rule of the table needs a record in each of its 8 blocks)
+and extended to 10 T0, on one local worker.
 """
 
 import json
@@ -22,10 +23,10 @@ SCREEN = """\
 title = "A tiny screen"
 scene = "gel-in-solution"
 seeds = [0]
-t_end = 3.0
-checkpoint_every = 1.0
+t_end = 8.0
+checkpoint_every = 2.0
 workers = 1
-window = 2.0
+window = 4.0
 set = ["gel.shape=[4,4,4]", "gels=[{position=[8.0,15.0]},{position=[22.0,15.0]}]"]
 
 [[points]]
@@ -65,13 +66,13 @@ def test_a_screen_runs_every_point_and_writes_the_table_and_figure(screened, cap
     assert code == 0
     for point in ("base", "sticky"):
         manifest = read_manifest(out / point)
-        assert manifest["end_time"] == 3.0 and manifest["seeds"]["0"]["state"] == "done"
+        assert manifest["end_time"] == 8.0 and manifest["seeds"]["0"]["state"] == "done"
         assert manifest["overrides"][-1:] == (["contact.adhesion_range=1.0"]
                                               if point == "sticky" else
                                               ["gels=[{position=[8.0,15.0]},"
                                                "{position=[22.0,15.0]}]"])
     table = (out / "regime_table.md").read_text()
-    assert "# A tiny screen" in table
+    assert "# A tiny screen" in table and "breathing rule (issue 29)" in table
     rows = [line for line in table.splitlines() if line.startswith("| base")
             or line.startswith("| adhesion 1e-4")]
     assert len(rows) == 2 and all(row.split("|")[2].strip() == "1" for row in rows)
@@ -79,7 +80,7 @@ def test_a_screen_runs_every_point_and_writes_the_table_and_figure(screened, cap
     record = json.loads((out / "screen.json").read_text())
     assert record["identity"]["points"]["sticky"] == ["contact.adhesion_depth=1e-4",
                                                       "contact.adhesion_range=1.0"]
-    assert record["end_time"] == 3.0 and record["spec_toml"] == SCREEN
+    assert record["end_time"] == 8.0 and record["spec_toml"] == SCREEN
 
 
 def test_a_rerun_resumes_without_rerunning_and_t_end_extends(screened, tmp_path, capsys):
@@ -94,16 +95,16 @@ def test_a_rerun_resumes_without_rerunning_and_t_end_extends(screened, tmp_path,
     assert _mtimes(out) == before  # no replica rewritten
     assert (out / "regime_table.md").is_file()
 
-    code = main(["screen", str(path), "--out", str(out), "--t-end", "4", "--quiet"])
+    code = main(["screen", str(path), "--out", str(out), "--t-end", "10", "--quiet"])
     printed = capsys.readouterr().out
     assert code == 0 and printed.count("(1 extended)") == 2, printed
     for point in ("base", "sticky"):
         entry = read_manifest(out / point)["seeds"]["0"]
-        assert entry["end_time"] == 4.0 and entry["extended_from"] == 3.0
-        assert [(g["t_start"], g["t_end"]) for g in entry["segments"]] == [(0, 3), (3, 4)]
+        assert entry["end_time"] == 10.0 and entry["extended_from"] == 8.0
+        assert [(g["t_start"], g["t_end"]) for g in entry["segments"]] == [(0, 8), (8, 10)]
         with xr.open_dataset(out / point / NAME) as ds:
-            assert float(ds.time[-1]) == 4.0
-    assert json.loads((out / "screen.json").read_text())["end_time"] == 4.0
+            assert float(ds.time[-1]) == 10.0
+    assert json.loads((out / "screen.json").read_text())["end_time"] == 10.0
     # without --t-end the screen now runs to the end it reached, not back to the file's
     again = run_screen(path, out, progress=False)
     assert all(r.ran == [] for r in again.ensembles.values())
