@@ -238,6 +238,8 @@ def turn_angle(t: np.ndarray, theta: np.ndarray, a: float, b: float) -> float:
     it, times ``b - a`` (rad; NaN with fewer than three records)."""
     tol = 1e-9 * max(1.0, abs(b))
     rows = (t >= a - tol) & (t <= b + tol)
+    if rows.sum() < 3:
+        return float("nan")
     slope = fit_slope(t[rows], theta[rows], late_fraction=1.0)
     return float(slope * (b - a))
 

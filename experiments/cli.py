@@ -197,8 +197,10 @@ def _ensemble_target(args):
         if args.out is not None and Path(args.out).resolve() != folder.resolve():
             raise ParameterError("--out", args.out, f"omitted or {args.scene} when the "
                                  "scene argument is an ensemble folder")
-        seeds = parse_seeds(args.seeds if args.seeds is not None
-                            else sorted(int(s) for s in manifest["seeds"]))
+        # every seed asked of this folder, started or not (a runner stopped before all
+        # seeds began has entries for the started ones only)
+        known = {int(s) for s in manifest["seeds"]} | set(manifest.get("requested_seeds", []))
+        seeds = parse_seeds(args.seeds if args.seeds is not None else sorted(known))
         overrides = args.set if args.set is not None else manifest.get("overrides", [])
         return manifest.get("scene_argument", manifest["scene"]), seeds, folder, overrides
     for flag, value in (("--seeds", args.seeds), ("--out", args.out)):

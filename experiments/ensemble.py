@@ -304,6 +304,8 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
             end = extension.ensemble_end(manifest, scene_end)
         extension.require_later_end(end, extension.ensemble_end(manifest, scene_end), out_dir)
     old_end = extension.ensemble_end(manifest, scene_end)
+    # the seeds asked of this folder so far: resuming the folder alone runs them all
+    manifest["requested_seeds"] = sorted(set(manifest.get("requested_seeds", [])) | set(seed_list))
 
     to_run, skipped, extended = _plan(manifest, seed_list, out_dir, end, old_end, retry_failed)
     extension.require_final_states(out_dir, manifest, extended, end, world_scene)

@@ -236,3 +236,11 @@ def test_cycle_clusters_bond_pairs_that_touch_in_80_percent_of_cycles():
     gone = {(2, 3): [0, 3, 6, 10, 13, 16, 20, 23], (1, 3): [1, 4, 7, 11, 14, 17, 21, 24]}
     assert cycle_clusters(_square(missed=gone)) == [3, 1]
     assert cycle_clusters(_square(drift=4e-4)) == [1, 1, 1, 1]
+
+
+def test_a_block_without_three_records_has_no_turn_and_never_counts_as_same_sign():
+    from analysis.assembly import block_turns, same_sign_count
+    t = np.arange(0.0, 4.0)  # four records over 8 blocks of [0, 3]
+    blocks = block_turns(t, 0.1 * t, 0.0, 3.0, 8)
+    assert np.isnan(blocks).all()
+    assert same_sign_count(blocks, 0.3) == 0

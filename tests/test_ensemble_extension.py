@@ -134,3 +134,19 @@ def test_a_lone_gel_keeps_no_final_state(tmp_path):
     with pytest.raises(ParameterError, match="keep_final_state"):
         run_scene("bz-gel", out=tmp_path / "g.nc", keep_final_state=True)
     assert not list(tmp_path.iterdir())
+
+
+def test_a_folder_resumes_every_seed_it_was_asked_for_even_those_never_started(tmp_path):
+    """A runner stopped before its last seeds began leaves manifest entries for the started
+    ones only; the folder alone as the scene argument still runs every seed asked of it."""
+    out = tmp_path / "e"
+    run_ensemble(SCENE, SEEDS, out, t_end=1.5, workers=1, progress=False)
+    manifest = read_manifest(out)
+    assert manifest["requested_seeds"] == [0, 1]
+    (out / manifest["seeds"]["1"]["file"]).unlink()
+    del manifest["seeds"]["1"]  # as if seed 1 had never started
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    assert main(["ensemble", str(out), "--workers", "1", "--quiet"]) == 0
+    again = read_manifest(out)
+    assert sorted(again["seeds"]) == ["0", "1"]
+    assert all(e["state"] == "done" for e in again["seeds"].values())
