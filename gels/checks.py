@@ -67,7 +67,9 @@ def mechanical_rates(positions, node_start, vectors, evaluate, iterations=60) ->
     Gel g's nodes are rows ``node_start[g]:node_start[g+1]`` of ``positions``, its start
     vector ``vectors[g]``; ``evaluate()`` computes the node velocities of the current
     ``positions`` (written in place here) and returns them.  Each product ``J v`` is a
-    central difference with step 1e-6; a gel whose iteration has stopped sits at its own
+    forward difference ``(F(r + h v) - F(r)) / h`` with step 1e-6 from the velocities of
+    the unperturbed positions, one evaluation per iteration (a central difference costs two
+    and gives the same estimate to 1e-6 of it, ``tests/test_batch_mechanics.py``); a gel whose iteration has stopped sits at its own
     positions and is ignored.  On return ``positions`` hold their values again and
     ``evaluate()`` has been called on them (the caller's state is current).
     """
@@ -78,21 +80,19 @@ def mechanical_rates(positions, node_start, vectors, evaluate, iterations=60) ->
     active = [True] * n
     h = 1e-6
     try:
+        v0 = evaluate().copy()
         for _ in range(iterations):
             if not any(active):
                 break
-            for sign in (1.0, -1.0):
-                for i in range(n):
-                    a, b = node_start[i], node_start[i + 1]
-                    positions[a:b] = pos0[a:b] + sign * h * vecs[i] if active[i] else pos0[a:b]
-                v = evaluate()
-                if sign > 0:
-                    vp = v.copy()
+            for i in range(n):
+                a, b = node_start[i], node_start[i + 1]
+                positions[a:b] = pos0[a:b] + h * vecs[i] if active[i] else pos0[a:b]
+            v = evaluate()
             for i in range(n):
                 if not active[i]:
                     continue
                 a, b = node_start[i], node_start[i + 1]
-                jv = (vp[a:b] - v[a:b]) / (2.0 * h)
+                jv = (v[a:b] - v0[a:b]) / h
                 norm = np.linalg.norm(jv)
                 if norm == 0.0:
                     active[i] = False

@@ -185,3 +185,36 @@ def test_the_move_charges_the_contact_rate_only_when_the_core_is_within_reach():
     bare = _pair(1.3, depth=0.0)
     assert bare.contact.reach == 0.5
     assert bare._contact_rate_in_move(0.0) == bare._contact_rate_bound > 0
+
+
+def test_the_forward_difference_power_iteration_gives_the_central_differences_rate():
+    """One evaluation per iteration instead of two: the rate agrees to 1e-6 with power
+    iteration by central differences from the same start vector, and both sit within 2 %
+    of the dense Jacobian's largest eigenvalue."""
+    from gels.checks import mechanical_rates, start_vector
+    gel = _gel((3, 3, 3), 0.0, 31, noise=0.05)
+    pos = gel.node_positions
+
+    def evaluate():
+        return gel.compute_velocity()
+
+    forward = mechanical_rates(pos, (0, gel.mesh.n_nodes), [start_vector(gel)], evaluate)[0]
+    pos0, vec, h = pos.copy(), start_vector(gel), 1e-6
+    for _ in range(60):
+        pos[:] = pos0 + h * vec
+        vp = evaluate().copy()
+        pos[:] = pos0 - h * vec
+        jv = (vp - evaluate()) / (2 * h)
+        central = np.linalg.norm(jv)
+        vec = jv / central
+    pos[:] = pos0
+    assert forward == pytest.approx(central, rel=1e-6)
+    n = pos.size
+    jac = np.empty((n, n))
+    base = evaluate().reshape(-1).copy()
+    for j in range(n):
+        pos.reshape(-1)[j] += 1e-6
+        jac[:, j] = (evaluate().reshape(-1) - base) / 1e-6
+        pos.reshape(-1)[j] -= 1e-6
+    exact = np.abs(np.linalg.eigvals(jac)).max()
+    assert forward == pytest.approx(exact, rel=0.02)
