@@ -7,7 +7,9 @@ Each check raises :class:`~gel_errors.ParameterError` naming the value and the r
 
 from __future__ import annotations
 
+from experiments.scene_keys import WorldRun
 from gel_errors import ParameterError, require_finite
+from gel_errors.keys import declared
 
 SEED_LIMIT = 2 ** 63
 
@@ -32,14 +34,12 @@ def check_checkpoint_every(value, world_scene: bool):
 
 
 def check_run_times(run: dict, default_dt: float, default_t_end: float) -> int:
-    """Check ``dt``, ``t_end`` and ``record_every`` of a ``[run]`` table; return the
-    number of steps, at least one."""
-    dt = require_finite("run.dt", run.get("dt", default_dt))
-    if dt <= 0:
-        raise ParameterError("run.dt", dt, "a time step > 0 (T0)")
-    t_end = require_finite("run.t_end", run.get("t_end", default_t_end))
-    if t_end <= 0:
-        raise ParameterError("run.t_end", t_end, "an end time > 0 (T0)")
+    """Check ``dt``, ``t_end``, ``record_every`` and ``frame_every`` of a ``[run]`` table
+    by their declarations (:class:`experiments.scene_keys.RunTimes`) and that the run
+    takes a step; return the number of steps, at least one."""
+    keys = declared(WorldRun)
+    dt = keys["dt"].check("run.dt", run.get("dt", default_dt))
+    t_end = keys["t_end"].check("run.t_end", run.get("t_end", default_t_end))
     steps = round(t_end / dt)
     if steps < 1:
         raise ParameterError("run.dt", dt, f"a time step <= t_end = {t_end:g}, so that the run "
@@ -52,8 +52,4 @@ def check_run_times(run: dict, default_dt: float, default_t_end: float) -> int:
 def check_interval(run: dict, key: str) -> float | None:
     """``run[key]`` as a finite interval > 0 (T0), or None when it is not set."""
     value = run.get(key)
-    if value is None:
-        return None
-    if isinstance(value, bool) or require_finite(f"run.{key}", value) <= 0:
-        raise ParameterError(f"run.{key}", value, "an interval > 0 (T0)")
-    return float(value)
+    return None if value is None else declared(WorldRun)[key].check(f"run.{key}", value)

@@ -15,22 +15,20 @@ import inspect
 
 import numpy as np
 
-from experiments.scenes import require_keys
+from experiments.scene_keys import CHEMISTRY_TABLES, Surface
 from gel_errors import ParameterError
+from gel_errors.keys import dotted, given, read_table, refuse_unknown
 
-KINDS = ("passive", "bz", "sp", "thermal")
-BZ_KEYS = {"params", "integrator", "surface", "light", "u0", "v0", "noise", "reaction",
-           "transport", "advection"}
-SP_KEYS = {"alpha", "k_dark", "k_light", "light", "c0"}
-THERMAL_KEYS = {"interface_height", "heating_rate", "cooling_time", "ambient", "gate",
-                "start_temperature"}
-THERMAL_REQUIRED = ("interface_height", "heating_rate", "cooling_time")
+KINDS = tuple(CHEMISTRY_TABLES)
 
 
-def _arguments(table: dict, allowed: set) -> dict:
-    """The table without ``kind``, after refusing keys outside ``allowed``."""
-    require_keys(table, allowed | {"kind"}, "chemistry")
-    return {key: value for key, value in table.items() if key != "kind"}
+def _arguments(table: dict) -> dict:
+    """The keys of a lone gel's chemistry table (read by its kind's declaration in
+    :mod:`experiments.scene_keys`) without ``kind``, defaults filled in."""
+    cls = CHEMISTRY_TABLES[table.get("kind", "passive")]
+    args = given(read_table(cls, table, "chemistry"))
+    args.pop("kind")
+    return args
 
 
 def argument_names(function) -> set:
@@ -55,8 +53,8 @@ def light_from_table(table, where="light"):
     if kind not in builders:
         raise ParameterError(f"{where}.kind", kind, f"one of {sorted(builders)}")
     shapes = kind == "mask" and "mask" not in table
-    require_keys(table, argument_names(MaskLight.from_shapes if shapes else builders[kind]),
-                 where)
+    refuse_unknown(table, argument_names(MaskLight.from_shapes if shapes else builders[kind]),
+                   where)
     if shapes:
         try:
             return MaskLight.from_shapes(**table)
@@ -93,8 +91,9 @@ def surface_from_table(value, where="chemistry.surface"):
         if kind == "no_flux" and not table:
             return NoFluxSurface()
         if kind == "bath":
-            require_keys(table, {"u_bath"}, where)
-            return BathSurface(**table)
+            surface = read_table(Surface, value, where)
+            with dotted(where, Surface):
+                return BathSurface(surface.u_bath)
     raise ParameterError(where, value, "'no_flux', 'bath' or {kind = 'bath', u_bath = ...}")
 
 
@@ -102,26 +101,24 @@ def bz_params(table, where: str):
     """:class:`gels.bz_params.BZParams` from a scene's ``params`` table at ``where``."""
     from gels.bz_params import BZParams
 
-    require_keys(table, set(BZParams.allowed_keys()), where)
-    return BZParams.from_mapping(table)
+    return BZParams.from_mapping(table, where)
 
 
 def gel_params(table, where: str):
     """:class:`gels.GelParams` from a scene's ``params`` table at ``where``."""
-    from gels.params import PER_MONOMER_IN_JOULES, GelParams
+    from gels.params import GelParams
 
-    require_keys(table, set(argument_names(GelParams)) | set(PER_MONOMER_IN_JOULES), where)
-    return GelParams.from_mapping(table)
+    return GelParams.from_mapping(table, where)
 
 
 def bz_chemistry(table: dict, seed=None):
     """:class:`gels.bz.BZChemistry` from a ``kind = "bz"`` table."""
     from gels.bz import BZChemistry  # noqa: PLC0415 - only BZ scenes pay for it
 
-    args = _arguments(table, BZ_KEYS)
-    params = bz_params(args.pop("params", {}), "chemistry.params")
-    surface = surface_from_table(args.pop("surface", None))
-    light = light_from_table(args.pop("light", None), "chemistry.light")
+    args = _arguments(table)
+    params = bz_params(args.pop("params"), "chemistry.params")
+    surface = surface_from_table(args.pop("surface"))
+    light = light_from_table(args.pop("light"), "chemistry.light")
     return BZChemistry(params, surface=surface, light=light, seed=seed, **args)
 
 
@@ -130,8 +127,8 @@ def sp_chemistry(table: dict, seed=None):
     SP start state has no noise)."""
     from gels.sp import SPChemistry  # noqa: PLC0415
 
-    args = _arguments(table, SP_KEYS)
-    light = light_from_table(args.pop("light", None), "chemistry.light")
+    args = _arguments(table)
+    light = light_from_table(args.pop("light"), "chemistry.light")
     return SPChemistry(light=light, **args)
 
 
@@ -140,11 +137,7 @@ def thermal_chemistry(table: dict, seed=None):
     is unused)."""
     from gels.thermal import ThermalChemistry  # noqa: PLC0415
 
-    args = _arguments(table, THERMAL_KEYS)
-    for key in THERMAL_REQUIRED:
-        if key not in args:
-            raise ParameterError(f"chemistry.{key}", None, "a number (required)")
-    return ThermalChemistry(**args)
+    return ThermalChemistry(**_arguments(table))
 
 
 def passive_chemistry(table: dict, seed=None):
@@ -152,7 +145,7 @@ def passive_chemistry(table: dict, seed=None):
     ``kind``)."""
     from gels.chemistry import PassiveChemistry
 
-    _arguments(table, set())
+    _arguments(table)
     return PassiveChemistry()
 
 
@@ -162,6 +155,8 @@ BUILDERS = {"passive": passive_chemistry, "bz": bz_chemistry, "sp": sp_chemistry
 
 def build_chemistry(table: dict, seed=None):
     """The chemistry a lone-gel scene's ``[chemistry]`` table asks for (default passive)."""
+    if not isinstance(table, dict):
+        refuse_unknown(table, (), "chemistry")
     kind = table.get("kind", "passive")
     if kind not in BUILDERS:
         raise ParameterError("chemistry.kind", kind, f"one of {list(KINDS)}")

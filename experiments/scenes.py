@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 
 from gel_errors import ParameterError
+from gel_errors.keys import refuse_unknown
 
 DEFAULT_SCENE = "bz-gel"
 
@@ -118,10 +119,7 @@ def load_scene(name_or_path: str | None = None, overrides=()) -> tuple[str, dict
 
 
 def require_keys(table: dict, allowed, where: str) -> None:
-    """Refuse a ``table`` that is not a table or has a key outside ``allowed``; the error
-    names the key by its dotted path (``where.key``), the same for every scene."""
-    if not isinstance(table, dict):
-        raise ParameterError(where, table, f"a table with keys among {sorted(allowed)}")
-    for key in table:
-        if key not in allowed:
-            raise ParameterError(f"{where}.{key}", table[key], f"a known key, one of {sorted(allowed)}")
+    """Refuse a ``table`` that is not a table or has a key outside ``allowed``, naming the
+    key by its dotted path (:func:`gel_errors.keys.refuse_unknown`; the scene readers read
+    whole tables with :func:`gel_errors.keys.read_table` instead)."""
+    refuse_unknown(table, allowed, where)

@@ -1,6 +1,7 @@
 """Build a :class:`chemotaxis.world.World` from a scene table.
 
-Scene layout (every key validated; unknown keys are refused)::
+Scene layout (every key declared in :mod:`experiments.scene_keys`, read and checked
+there before anything is built; unknown keys are refused)::
 
     title = "..."
     [box]            size = [Lx, Ly, Lz] (L0), h = 1.0, reaction = "disproportionation",
@@ -12,7 +13,8 @@ Scene layout (every key validated; unknown keys are refused)::
                      [chemistry.params] (BZParams)
     [[gels]]         position = [x, y] (centre of the footprint), rotation = degrees,
                      optional shape / stretch overriding [gel]
-    [contact]        cutoff, stiffness (chemotaxis.contact.Contact)
+    [contact]        cutoff, stiffness, adhesion_depth, adhesion_range
+                     (chemotaxis.contact.Contact)
     [light]          kind = "uniform" | "mask" | "stripe", ... (gels.light)
     [run]            dt, coupling = "symmetric" | "heun" | "euler" (chemotaxis.world.World), t_end,
                      record_every, snapshot_every, mechanics_substeps,
@@ -31,25 +33,19 @@ import os
 
 import numpy as np
 
-from experiments.run_checks import check_interval
 from experiments.scene_chemistry import bz_params as read_bz_params, gel_params, light_from_table
-from experiments.scenes import require_keys
+from experiments.scene_keys import (START_KINDS, Box, ContactTable, GelEntry,  # noqa: F401
+                                    WorldChemistry, WorldGel, WorldRun, WorldScene)
 from gels import Gel, box_mesh
 from gels.bz import BZChemistry
 from gels.equilibrium import equilibrium_stretch
-from gel_errors import ParameterError, StabilityError, require_finite
+from gel_errors import ParameterError, StabilityError
+from gel_errors.keys import dotted, given, read_table
 
 BYTES_PER_CELL = 48
 """Memory of the world per solution cell: 43 bytes measured (tracemalloc peak of
 gel-in-solution in a 100^3 box after one step), rounded up."""
 
-WORLD_RUN_KEYS = {"dt", "coupling", "t_end", "record_every", "snapshot_every", "mechanics_substeps",
-                  "check_every", "limit_every", "frame_every"}
-
-
-#: how the gels' chemistry starts: every gel at the homogeneous steady state of its phi (all
-#: gels in phase), or each gel at its own seeded random phase of the local limit cycle
-START_KINDS = ("steady_state", "random_phase")
 #: spawn-key suffix of the phase draw under a gel's own seed sequence (never spawned otherwise)
 PHASE_SPAWN_KEY = 0x70
 
@@ -69,19 +65,6 @@ def random_phase_state(phi, bz_params, seed_sequence):
 
 def is_world_scene(scene: dict) -> bool:
     return "box" in scene or "gels" in scene
-
-
-def number_list(value, name, length):
-    if not isinstance(value, (list, tuple)) or len(value) != length:
-        raise ParameterError(name, value, f"a list of {length} numbers")
-    return [require_finite(f"{name}[{i}]", v) for i, v in enumerate(value)]
-
-
-def _shape(value, name):
-    if (not isinstance(value, (list, tuple)) or len(value) != 3
-            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 2 for v in value)):
-        raise ParameterError(name, value, "a list of 3 integers >= 2 (nodes along x, y, z)")
-    return tuple(value)
 
 
 def machine_memory() -> int:
@@ -112,67 +95,48 @@ def check_apart(world, entries) -> None:
 
 
 def build_world(scene: dict, seed=0):
+    """The world of a world scene and its ``[run]`` table (as given).  Every table is
+    read by its declaration (:mod:`experiments.scene_keys`) before anything is built."""
     from chemotaxis.world import World
     from solution_field import SolutionGrid
 
-    require_keys(scene, {"title", "box", "gel", "chemistry", "gels", "contact", "light", "run",
-                         "description"}, "scene")
-    box = dict(scene.get("box", {}))
-    require_keys(box, {"size", "h", "reaction", "rate", "walls", "method"}, "box")
-    size = number_list(box.get("size", [40.0, 40.0, 12.0]), "box.size", 3)
-    h = require_finite("box.h", box.get("h", 1.0))
-    if h <= 0:
-        raise ParameterError("box.h", h, "h > 0")
-    for i, s in enumerate(size):
+    top = read_table(WorldScene, scene, "scene")
+    box = read_table(Box, top.box, "box")
+    defaults = read_table(WorldGel, top.gel, "gel")
+    chem = read_table(WorldChemistry, top.chemistry, "chemistry")
+    if chem.start == "random_phase" and (chem.u0 is not None or chem.v0 is not None):
+        raise ParameterError("chemistry.start", chem.start, "'steady_state' when u0 or v0 is given")
+    entries = [_entry(entry, gi) for gi, entry in enumerate(top.gels)]
+    contact_keys = given(read_table(ContactTable, top.contact, "contact"))
+    run = read_table(WorldRun, top.run, "run")
+
+    h = box.h
+    for i, s in enumerate(box.size):
         if s < 3 * h:
             raise ParameterError(f"box.size[{i}]", s, f"a length >= 3 h = {3 * h:g} (L0)")
-    shape = tuple(int(round(s / h)) for s in size)
+    shape = tuple(int(round(s / h)) for s in box.size)
     check_memory(shape)
-    _check_walls_table(box.get("walls"))
-    grid = SolutionGrid(shape, h, walls=box.get("walls"), reaction=box.get("reaction",
-                        "disproportionation"), rate=box.get("rate"),
-                        method=box.get("method", "explicit"))
+    _check_walls_table(box.walls)
+    grid = SolutionGrid(shape, h, walls=box.walls, reaction=box.reaction, rate=box.rate,
+                        method=box.method)
 
-    defaults = dict(scene.get("gel", {}))
-    require_keys(defaults, {"shape", "stretch", "params"}, "gel")
-    params = gel_params(defaults.get("params", {}), "gel.params")
-    chem_table = dict(scene.get("chemistry", {"kind": "bz"}))
-    require_keys(chem_table, {"kind", "integrator", "noise", "params", "u0", "v0", "start"},
-                 "chemistry")
-    start = chem_table.get("start", "steady_state")
-    if start not in START_KINDS:
-        raise ParameterError("chemistry.start", start, f"one of {list(START_KINDS)}")
-    if start == "random_phase" and ("u0" in chem_table or "v0" in chem_table):
-        raise ParameterError("chemistry.start", start, "'steady_state' when u0 or v0 is given")
-    if chem_table.get("kind", "bz") != "bz":
-        raise ParameterError("chemistry.kind", chem_table.get("kind"), "'bz' in a world scene")
-    bz_params = read_bz_params(chem_table.get("params", {}), "chemistry.params")
-    light = light_from_table(scene.get("light"))
-
-    entries = scene.get("gels")
-    if not isinstance(entries, list) or not entries:
-        raise ParameterError("gels", entries, "a non-empty array of tables [[gels]]")
+    params = gel_params(defaults.params, "gel.params")
+    bz_params = read_bz_params(chem.params, "chemistry.params")
+    light = light_from_table(top.light)
     children = np.random.SeedSequence(seed).spawn(len(entries))
     gels = []
     for gi, entry in enumerate(entries):
-        if not isinstance(entry, dict):
-            raise ParameterError(f"gels[{gi}]", entry, "a table with position = [x, y]")
-        require_keys(entry, {"position", "rotation", "shape", "stretch"}, f"gels[{gi}]")
-        gshape = _shape(entry.get("shape", defaults.get("shape", [6, 6, 6])), f"gels[{gi}].shape")
-        stretch = entry.get("stretch", defaults.get("stretch", "equilibrium"))
+        gshape = entry.shape if entry.shape is not None else defaults.shape
+        stretch = entry.stretch if entry.stretch is not None else defaults.stretch
         if stretch == "equilibrium":
             stretch = equilibrium_stretch(params)
-        stretch = require_finite(f"gels[{gi}].stretch", stretch)
-        if stretch <= 0:
-            raise ParameterError(f"gels[{gi}].stretch", stretch, "stretch > 0")
-        x, y = number_list(entry.get("position"), f"gels[{gi}].position", 2)
-        angle = math.radians(require_finite(f"gels[{gi}].rotation", entry.get("rotation", 0.0)))
-        u0, v0 = chem_table.get("u0"), chem_table.get("v0")
-        if start == "random_phase":
+        x, y = entry.position
+        angle = math.radians(entry.rotation)
+        u0, v0 = chem.u0, chem.v0
+        if chem.start == "random_phase":
             u0, v0 = random_phase_state(params.phi0 / stretch ** 3, bz_params, children[gi])
-        chemistry = BZChemistry(bz_params, integrator=chem_table.get("integrator", "rosenbrock"),
-                                light=light, noise=chem_table.get("noise", 0.01),
-                                u0=u0, v0=v0, seed=children[gi])
+        chemistry = BZChemistry(bz_params, integrator=chem.integrator, light=light,
+                                noise=chem.noise, u0=u0, v0=v0, seed=children[gi])
         mesh = box_mesh(gshape)
         gel = Gel(mesh, params, chemistry, stretch=stretch)
         pos = gel.node_positions
@@ -186,21 +150,23 @@ def build_world(scene: dict, seed=0):
     contact = None
     if len(gels) > 1:
         from chemotaxis.contact import Contact
-        ctable = dict(scene.get("contact", {}))
-        require_keys(ctable, {"cutoff", "stiffness", "adhesion_depth", "adhesion_range"},
-                     "contact")
-        contact = Contact(box=tuple(np.array(shape) * h), **ctable)
+        with dotted("contact", ContactTable):
+            contact = Contact(box=tuple(np.array(shape) * h), **contact_keys)
 
-    run = dict(scene.get("run", {}))
-    require_keys(run, WORLD_RUN_KEYS, "run")
-    check_interval(run, "frame_every")
-    world = World(gels, grid, contact, dt=run.get("dt", 0.02),
-                  coupling=run.get("coupling", "symmetric"),
-                  mechanics_substeps=run.get("mechanics_substeps", "auto"),
-                  check_every=run.get("check_every", 1), limit_every=run.get("limit_every"))
+    with dotted("run", WorldRun):
+        world = World(gels, grid, contact, dt=run.dt, coupling=run.coupling,
+                      mechanics_substeps=run.mechanics_substeps, check_every=run.check_every,
+                      limit_every=run.limit_every)
     if contact is not None:
-        check_apart(world, entries)
-    return world, run
+        check_apart(world, top.gels)
+    return world, dict(top.run)
+
+
+def _entry(entry, gi: int) -> GelEntry:
+    """The ``gi``-th entry of ``[[gels]]``, read by its declaration."""
+    if not isinstance(entry, dict):
+        raise ParameterError(f"gels[{gi}]", entry, "a table with position = [x, y]")
+    return read_table(GelEntry, entry, f"gels[{gi}]")
 
 
 def _check_walls_table(walls):

@@ -29,6 +29,7 @@ elements that would cross ``u <= q a^2``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
@@ -37,13 +38,34 @@ from gels.bz_params import BZParams
 from gels.bz_reaction import (amounts_state_ok, check_reaction_state, integrate_reaction,
                               reaction_dt_limit, reaction_on_amounts, scheme_id)
 from gels.chemistry import Chemistry
-from gel_errors import ParameterError, require_finite
+from gel_errors import ParameterError
+from gel_errors.keys import between, check_fields, key, one_of, real
 from gels.surface import NoFluxSurface
 from gels.transport import (solvent_concentration, transport_rate_bound,
                             transport_update)
 
 INTEGRATORS = ("explicit_euler", "rosenbrock")
 _EMPTY = np.zeros(0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BZKeys:
+    """The start and scheme of a BZ chemistry, each declared once (a scene's
+    ``[chemistry]`` tables read them from here; :class:`BZChemistry` checks them)."""
+
+    integrator: str = key("rosenbrock", test=one_of(*INTEGRATORS),
+                          allowed=f"one of {list(INTEGRATORS)}",
+                          meaning="the scheme of the BZ reaction (ROS2 or the papers' Euler)")
+    noise: float = key(0.01, unit="1", kind=real, test=between(0.0, 1.0, open_high=True),
+                       allowed="0 <= noise < 1",
+                       meaning="relative seeded noise on u and v per element")
+    u0: float | None = key(None, unit="1", kind=real, allowed="a finite real number",
+                           default_text="the homogeneous steady state", meaning="the start u")
+    v0: float | None = key(None, unit="1", kind=real, allowed="a finite real number",
+                           default_text="the homogeneous steady state", meaning="the start v")
+
+    def __post_init__(self):
+        check_fields(self)
 
 
 def homogeneous_steady_state(phi, params: BZParams, light=0.0):
@@ -88,16 +110,11 @@ class BZChemistry(Chemistry):
                  light=None, u0=None, v0=None, noise=0.01, seed=None, reaction=True,
                  transport=True, advection=True, initial_noise=None):
         self.params = params if params is not None else BZParams()
-        if integrator not in INTEGRATORS:
-            raise ParameterError("integrator", integrator, f"one of {list(INTEGRATORS)}")
-        self.integrator = integrator
+        keys = BZKeys(integrator=integrator, noise=noise, u0=u0, v0=v0)
+        self.integrator = keys.integrator
         self.surface = surface if surface is not None else NoFluxSurface()
         self.light = light
-        self.u0 = None if u0 is None else require_finite("u0", u0)
-        self.v0 = None if v0 is None else require_finite("v0", v0)
-        self.noise = require_finite("noise", noise)
-        if not 0.0 <= self.noise < 1.0:
-            raise ParameterError("noise", noise, "0 <= noise < 1")
+        self.u0, self.v0, self.noise = keys.u0, keys.v0, keys.noise
         self.seed = seed
         self.initial_noise = initial_noise
         self.reaction = bool(reaction)

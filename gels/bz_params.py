@@ -15,16 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from gel_errors import ParameterError, require_finite
-
-# name -> (test, human-readable allowed range)
-_RANGES = {
-    "eps": (lambda x: x > 0.0, "eps > 0 (finite)"),
-    "q": (lambda x: x > 0.0, "q > 0 (finite)"),
-    "f": (lambda x: x > 0.0, "f > 0 (finite)"),
-    "chi_star": (lambda x: x >= 0.0, "chi_star >= 0 (finite)"),
-}
-
+from gel_errors.keys import above, at_least, check_fields, declared, key, read_table, real
 
 @dataclass(frozen=True)
 class BZParams:
@@ -42,41 +33,33 @@ class BZParams:
         ``pi_int = chi_star v phi`` (review eq. R 14).
     """
 
-    eps: float = 0.354
-    q: float = 9.52e-5
-    f: float = 0.7
-    chi_star: float = 0.105
+    eps: float = key(0.354, unit="1", kind=real, test=above(0.0), allowed="eps > 0 (finite)",
+                     kind_allowed="eps > 0 (finite)",
+                     meaning="time-scale ratio of activator and catalyst")
+    q: float = key(9.52e-5, unit="1", kind=real, test=above(0.0), allowed="q > 0 (finite)",
+                   kind_allowed="q > 0 (finite)", meaning="the Oregonator's small constant")
+    f: float = key(0.7, unit="1", kind=real, test=above(0.0), allowed="f > 0 (finite)",
+                   kind_allowed="f > 0 (finite)", meaning="stoichiometric factor")
+    chi_star: float = key(0.105, unit="1", kind=real, test=at_least(0.0),
+                          allowed="chi_star >= 0 (finite)", kind_allowed="chi_star >= 0 (finite)",
+                          meaning="pi_int = chi_star v phi (R 14)")
 
     def __post_init__(self) -> None:
-        for name, (ok, allowed) in _RANGES.items():
-            raw = getattr(self, name)
-            if isinstance(raw, bool):
-                raise ParameterError(name, raw, allowed)
-            try:
-                x = require_finite(name, raw)
-            except ParameterError:
-                raise ParameterError(name, raw, allowed) from None
-            if not ok(x):
-                raise ParameterError(name, raw, allowed)
-            object.__setattr__(self, name, x)
+        check_fields(self)
 
     @classmethod
     def allowed_keys(cls) -> tuple[str, ...]:
-        return tuple(fld.name for fld in dataclasses.fields(cls))
+        return tuple(declared(cls))
 
     @classmethod
-    def from_mapping(cls, d: Mapping[str, Any]) -> "BZParams":
-        """Build from a mapping (for example a scene's ``[bz]`` table).
+    def from_mapping(cls, d: Mapping[str, Any], where: str = "") -> "BZParams":
+        """Build from a mapping (for example a scene's ``[chemistry.params]`` at
+        ``where``).
 
-        Missing keys take their defaults; an unknown key raises
-        :class:`ParameterError` naming the key and listing the allowed ones.
+        Missing keys take their defaults; an unknown key raises :class:`ParameterError`
+        naming the key by its dotted path and listing the allowed ones.
         """
-        allowed = cls.allowed_keys()
-        for key in d:
-            if key not in allowed:
-                raise ParameterError(str(key), d[key],
-                                     "one of the keys " + ", ".join(allowed))
-        return cls(**dict(d))
+        return read_table(cls, d, where)
 
     def as_dict(self) -> dict[str, float]:
         return dataclasses.asdict(self)

@@ -36,10 +36,14 @@ forces against finite differences of :func:`filament_energy`.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
-from gel_errors import ParameterError, require_finite
+from gel_errors import ParameterError
+from gel_errors.keys import above, at_least, between, check_fields, key, real
 
 
 @njit(cache=True)
@@ -118,6 +122,35 @@ def tip_positions(positions, chains, tip_length) -> np.ndarray:
     return top + tip_length * d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
+def _delta(value):
+    """'equilibrium' (the reader puts the start spacing in) or a finite number."""
+    return value if value == "equilibrium" else real(value)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FilamentKeys:
+    """The keys of a scene's ``[filaments]``, each declared once; :class:`Filaments`
+    checks its numbers with the same declaration (named ``filaments.KEY``)."""
+
+    columns: list = key(unit="lattice", allowed="a list of [i, j] node columns",
+                        meaning="where the filaments run")
+    kb: float = key(unit="1", kind=real, test=at_least(0.0), allowed="kb >= 0",
+                    meaning="bond stiffness (R 18)")
+    ka: float = key(unit="1", kind=real, test=at_least(0.0), allowed="ka >= 0",
+                    meaning="angle stiffness (R 18)")
+    delta: object = key("equilibrium", unit="L0", kind=_delta,
+                        test=lambda x: x == "equilibrium" or x > 0.0,
+                        allowed="a number > 0 or 'equilibrium' (the start spacing)",
+                        meaning="bond rest length")
+    tip_length: float = key(unit="L0", kind=real, test=above(0.0), allowed="tip_length > 0",
+                            meaning="the part above the gel that carries the catalyst")
+    theta0: float = key(math.pi, unit="rad", kind=real, test=between(0.0, math.pi, open_low=True),
+                        allowed="0 < theta0 <= pi", meaning="the rest angle")
+
+    def __post_init__(self):
+        check_fields(self, "filaments")
+
+
 class Filaments:
     """A set of equal filaments, each a chain of gel nodes from bottom to top.
 
@@ -148,17 +181,13 @@ class Filaments:
             raise ParameterError("filaments.chains", "repeated nodes",
                                  "every gel node in at most one filament, once")
         self.chains = chains
-        for name, value, lower in (("kb", kb, 0.0), ("ka", ka, 0.0)):
-            if require_finite(f"filaments.{name}", value) < lower:
-                raise ParameterError(f"filaments.{name}", value, f"{name} >= 0")
-        self.kb, self.ka = float(kb), float(ka)
-        for name, value in (("delta", delta), ("tip_length", tip_length)):
-            if not require_finite(f"filaments.{name}", value) > 0.0:
-                raise ParameterError(f"filaments.{name}", value, f"{name} > 0")
-        self.delta, self.tip_length = float(delta), float(tip_length)
-        self.theta0 = require_finite("filaments.theta0", theta0)
-        if not 0.0 < self.theta0 <= np.pi:
-            raise ParameterError("filaments.theta0", theta0, "0 < theta0 <= pi")
+        keys = FilamentKeys(columns=None, kb=kb, ka=ka, delta=delta, tip_length=tip_length,
+                            theta0=theta0)
+        if keys.delta == "equilibrium":
+            raise ParameterError("filaments.delta", delta, "a number > 0 (a scene's "
+                                 "'equilibrium' is the start spacing, put in by its reader)")
+        self.kb, self.ka, self.delta, self.tip_length = keys.kb, keys.ka, keys.delta, keys.tip_length
+        self.theta0 = keys.theta0
         self._cos0 = float(np.cos(self.theta0))
 
     @property

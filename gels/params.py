@@ -20,7 +20,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from gel_errors import ParameterError, require_finite
+from gel_errors import ParameterError
+from gel_errors.keys import (above, between, check_fields, declared, key, read_table, real,
+                             refuse_unknown)
 
 BOLTZMANN_J_PER_K = 1.380649e-23
 """k, exact in the SI since 2019."""
@@ -28,18 +30,27 @@ BOLTZMANN_J_PER_K = 1.380649e-23
 PER_MONOMER_IN_JOULES = {"dh": "delta_h", "ds": "delta_s"}
 
 
+@dataclass(frozen=True)
+class InJoules:
+    """The measured enthalpy and entropy changes a mapping may give instead of
+    ``delta_h`` and ``delta_s`` (:meth:`GelParams.from_mapping` divides them by k)."""
+
+    dh: float | None = key(None, unit="J", kind=real, allowed="a finite real number; "
+                           "instead of delta_h", meaning="enthalpy change per monomer")
+    ds: float | None = key(None, unit="J/K", kind=real, allowed="a finite real number; "
+                           "instead of delta_s", meaning="entropy change per monomer")
+
+
 def chi0_of_temperature(temperature: float, delta_h: float, delta_s: float) -> float:
     """chi0(T) = (dh - T ds)/(k T) with dh in kelvin and ds in units of k."""
-    t = require_finite("temperature", temperature)
-    if not 273.15 <= t <= 373.15:
-        raise ParameterError("temperature", temperature,
-                             "273.15 <= T <= 373.15 K (liquid water, the solvent)")
-    return require_finite("delta_h", delta_h) / t - require_finite("delta_s", delta_s)
+    return delta_h / temperature - delta_s
 
 
 @dataclass(frozen=True)
 class GelParams:
-    """Parameters of the gLSM gel (docs/model.md, "Parameters").
+    """Parameters of the gLSM gel (docs/model.md, "Parameters"), each declared once
+    (:func:`gel_errors.keys.key`): the scene reader's ``[gel.params]`` reads, checks,
+    defaults and documents them from these fields.
 
     phi0 : polymer fraction of the as-prepared state, in (0, 1).
     c0v0 : crosslink density times monomer volume, > 0.
@@ -48,24 +59,28 @@ class GelParams:
     temperature, delta_h, delta_s : optional; when given, chi0 is computed from them.
     """
 
-    phi0: float = 0.139
-    c0v0: float = 1.3e-3
-    chi0: float = 0.338
-    chi1: float = 0.518
-    lambda0: float = 100.0
-    temperature: float | None = None
-    delta_h: float | None = None
-    delta_s: float | None = None
+    phi0: float = key(0.139, unit="1", kind=real, test=between(0.0, 1.0, open_low=True,
+                      open_high=True), allowed="0 < phi0 < 1",
+                      meaning="polymer fraction as prepared")
+    c0v0: float = key(1.3e-3, unit="1", kind=real, test=above(0.0), allowed="c0v0 > 0",
+                      meaning="crosslink density times monomer volume")
+    chi0: float = key(0.338, unit="1", kind=real, allowed="a finite real number",
+                      meaning="Flory-Huggins chi at phi = 0")
+    chi1: float = key(0.518, unit="1", kind=real, allowed="a finite real number",
+                      meaning="the slope of chi in phi")
+    lambda0: float = key(100.0, unit="1", kind=real, test=above(0.0), allowed="lambda0 > 0",
+                         meaning="the mobility scale Lambda0 (R 15)")
+    temperature: float | None = key(None, unit="K", kind=real, test=between(273.15, 373.15),
+                                    allowed="273.15 <= T <= 373.15 K (liquid water, the "
+                                    "solvent); with delta_h and delta_s",
+                                    meaning="sets chi0(T) = delta_h / T - delta_s")
+    delta_h: float | None = key(None, unit="K", kind=real, allowed="a finite real number",
+                                meaning="enthalpy change per monomer over k")
+    delta_s: float | None = key(None, unit="1", kind=real, allowed="a finite real number",
+                                meaning="entropy change per monomer over k")
 
     def __post_init__(self):
-        for name in ("phi0", "c0v0", "chi0", "chi1", "lambda0"):
-            object.__setattr__(self, name, require_finite(name, getattr(self, name)))
-        if not 0.0 < self.phi0 < 1.0:
-            raise ParameterError("phi0", self.phi0, "0 < phi0 < 1")
-        if self.c0v0 <= 0.0:
-            raise ParameterError("c0v0", self.c0v0, "c0v0 > 0")
-        if self.lambda0 <= 0.0:
-            raise ParameterError("lambda0", self.lambda0, "lambda0 > 0")
+        check_fields(self)
         thermal = (self.temperature, self.delta_h, self.delta_s)
         if any(x is not None for x in thermal):
             missing = [n for n, x in zip(("temperature", "delta_h", "delta_s"), thermal) if x is None]
@@ -73,26 +88,26 @@ class GelParams:
                 raise ParameterError(missing[0], None,
                                      "a number: temperature, delta_h and delta_s go together")
             object.__setattr__(self, "chi0", chi0_of_temperature(*thermal))
-            for name in ("temperature", "delta_h", "delta_s"):
-                object.__setattr__(self, name, float(getattr(self, name)))
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, Any]) -> "GelParams":
-        """Build from a mapping; an unknown key raises :class:`ParameterError`.
+    def from_mapping(cls, values: Mapping[str, Any], where: str = "") -> "GelParams":
+        """Build from a mapping (a scene's ``[gel.params]`` at ``where``); an unknown key
+        raises :class:`ParameterError` naming it by its dotted path.
 
-        ``dh`` [J] and ``ds`` [J/K] per monomer stand for ``delta_h = dh / k`` and
-        ``delta_s = ds / k``."""
-        allowed = [f.name for f in dataclasses.fields(cls)] + list(PER_MONOMER_IN_JOULES)
-        values = dict(values)
-        for key in values:
-            if key not in allowed:
-                raise ParameterError(key, values[key], f"a known key, one of {allowed}")
-        for key, name in PER_MONOMER_IN_JOULES.items():
-            if key in values:
-                if name in values:
-                    raise ParameterError(key, values[key], f"either {key} or {name}, not both")
-                values[name] = require_finite(key, values.pop(key)) / BOLTZMANN_J_PER_K
-        return cls(**values)
+        ``dh`` [J] and ``ds`` [J/K] per monomer (:class:`InJoules`) stand for
+        ``delta_h = dh / k`` and ``delta_s = ds / k``."""
+        values = dict(values) if isinstance(values, Mapping) else values
+        refuse_unknown(values, set(declared(cls)) | set(declared(InJoules)), where)
+        joules = read_table(InJoules, {k: values.pop(k) for k in PER_MONOMER_IN_JOULES
+                                       if k in values}, where)
+        for name, target in PER_MONOMER_IN_JOULES.items():
+            given = getattr(joules, name)
+            if given is not None:
+                if target in values:
+                    raise ParameterError(f"{where}.{name}" if where else name, given,
+                                         f"either {name} or {target}, not both")
+                values[target] = given / BOLTZMANN_J_PER_K
+        return read_table(cls, values, where)
 
     def replace(self, **changes) -> "GelParams":
         return dataclasses.replace(self, **changes)

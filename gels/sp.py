@@ -25,8 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import dataclass
+
 from gels.chemistry import Chemistry
-from gel_errors import ParameterError, require_finite
+from gel_errors.keys import above, at_least, between, check_fields, key, real
 from gels.params import BOLTZMANN_J_PER_K
 
 #: Enthalpy and entropy changes per monomer, measured (J and J/K), and in units of k.
@@ -42,6 +44,24 @@ def photostationary(k_light, k_dark):
     """``c_st = kL / (kL + kD)`` (0 in the dark)."""
     k_light = np.asarray(k_light, dtype=float)
     return np.where(k_light > 0, k_light / (k_light + k_dark), 0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SPKeys:
+    """The numbers of an SP chemistry, each declared once (a scene's ``chemistry (sp)``
+    table reads them from here)."""
+
+    alpha: float = key(0.01, unit="1", kind=real, test=at_least(0.0), allowed="alpha >= 0",
+                       meaning="pi_int = -alpha c phi")
+    k_dark: float = key(0.05, unit="1/T0", kind=real, test=above(0.0), allowed="k_dark > 0",
+                        meaning="the dark relaxation rate kD")
+    k_light: float = key(0.5, unit="1/T0", kind=real, test=at_least(0.0),
+                         allowed="k_light >= 0", meaning="kL at unit intensity")
+    c0: float = key(0.0, unit="1", kind=real, test=between(0.0, 1.0), allowed="0 <= c0 <= 1",
+                    meaning="the start spiro fraction")
+
+    def __post_init__(self):
+        check_fields(self)
 
 
 class SPChemistry(Chemistry):
@@ -60,18 +80,9 @@ class SPChemistry(Chemistry):
     length_scale_m = SP_LENGTH_SCALE_M
 
     def __init__(self, alpha=0.01, k_dark=0.05, k_light=0.5, light=None, c0=0.0):
-        self.alpha = require_finite("alpha", alpha)
-        if self.alpha < 0:
-            raise ParameterError("alpha", alpha, "alpha >= 0")
-        self.k_dark = require_finite("k_dark", k_dark)
-        if self.k_dark <= 0:
-            raise ParameterError("k_dark", k_dark, "k_dark > 0")
-        self.k_light = require_finite("k_light", k_light)
-        if self.k_light < 0:
-            raise ParameterError("k_light", k_light, "k_light >= 0")
-        self.c0 = require_finite("c0", c0)
-        if not 0.0 <= self.c0 <= 1.0:
-            raise ParameterError("c0", c0, "0 <= c0 <= 1")
+        keys = SPKeys(alpha=alpha, k_dark=k_dark, k_light=k_light, c0=c0)
+        self.alpha, self.k_dark, self.k_light, self.c0 = (keys.alpha, keys.k_dark, keys.k_light,
+                                                          keys.c0)
         self.light = light
         self.c = None
 

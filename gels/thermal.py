@@ -55,13 +55,43 @@ collapse, since the angle term gives no linear bending stiffness (see
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from gels.chemistry import PassiveChemistry
-from gel_errors import ParameterError, StabilityError, require_finite
+from gel_errors import ParameterError, StabilityError
+from gel_errors.keys import above, at_least, check_fields, key, one_of, real
 
 _GATES = ("fraction", "any")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ThermalKeys:
+    """The numbers of a thermal chemistry, each declared once (a scene's ``chemistry
+    (thermal)`` table reads them from here), named ``chemistry.KEY``; the temperatures
+    against each other and the gel are checked by :meth:`ThermalChemistry.attach`."""
+
+    interface_height: float = key(unit="L0", kind=real, allowed="a finite real number",
+                                  meaning="the plane the tips heat above")
+    heating_rate: float = key(unit="K/T0", kind=real, test=at_least(0.0),
+                              allowed="heating_rate >= 0 K/T0",
+                              meaning="heating with every tip above the plane")
+    cooling_time: float = key(unit="T0", kind=real, test=above(0.0),
+                              allowed="cooling_time > 0 T0",
+                              meaning="relaxation time towards ambient")
+    ambient: float | None = key(None, unit="K", kind=real,
+                                allowed="a finite real number (273.15 to 373.15 K)",
+                                default_text="gel.params.temperature",
+                                meaning="the ambient temperature")
+    gate: str = key("fraction", test=one_of(*_GATES), allowed=f"one of {list(_GATES)}",
+                    meaning="how the tips switch the heating")
+    start_temperature: float | None = key(None, unit="K", kind=real,
+                                          allowed="a finite real number (273.15 to 373.15 K)",
+                                          default_text="ambient", meaning="T at t = 0")
+
+    def __post_init__(self):
+        check_fields(self, "chemistry")
 
 
 class ThermalChemistry(PassiveChemistry):  # pi_int = 0: the gel is purely thermal
@@ -90,19 +120,12 @@ class ThermalChemistry(PassiveChemistry):  # pi_int = 0: the gel is purely therm
 
     def __init__(self, interface_height, heating_rate, cooling_time, ambient=None,
                  gate="fraction", start_temperature=None):
-        self.interface_height = require_finite("chemistry.interface_height", interface_height)
-        self.heating_rate = require_finite("chemistry.heating_rate", heating_rate)
-        if self.heating_rate < 0.0:
-            raise ParameterError("chemistry.heating_rate", heating_rate, "heating_rate >= 0 K/T0")
-        self.cooling_time = require_finite("chemistry.cooling_time", cooling_time)
-        if not self.cooling_time > 0.0:
-            raise ParameterError("chemistry.cooling_time", cooling_time, "cooling_time > 0 T0")
-        self.ambient = None if ambient is None else require_finite("chemistry.ambient", ambient)
-        if gate not in _GATES:
-            raise ParameterError("chemistry.gate", gate, f"one of {list(_GATES)}")
-        self.gate = gate
-        self.start_temperature = (None if start_temperature is None else
-                                  require_finite("chemistry.start_temperature", start_temperature))
+        keys = ThermalKeys(interface_height=interface_height, heating_rate=heating_rate,
+                           cooling_time=cooling_time, ambient=ambient, gate=gate,
+                           start_temperature=start_temperature)
+        self.interface_height, self.heating_rate = keys.interface_height, keys.heating_rate
+        self.cooling_time, self.ambient, self.gate = keys.cooling_time, keys.ambient, keys.gate
+        self.start_temperature = keys.start_temperature
         self.temperature = None
 
     def attach(self, gel):
