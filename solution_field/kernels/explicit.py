@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 from numba import literally, njit, prange, uint64
 
-from solution_field.kernels.rows import (LANE, _face_term, _finish_cell, _full_run,
-                                         _row_is_full, _two_full_rows)
+from solution_field.kernels.rows import (LANE, face_term, finish_cell, full_run,
+                                         row_is_full, two_full_rows)
 
 RUNS_BELOW_NZ = 32
 """Grids with fewer cells than this along z step their full rows in runs
-(:func:`~solution_field.kernels.rows._full_run`), the others row by row (one or two rows
+(:func:`~solution_field.kernels.rows.full_run`), the others row by row (one or two rows
 per loop).  Measured once, when written, against the other path on one thread of the
 2-core VM: runs are 1.3x faster for the four-square grid (44 x 44 x 14), the two-row loop
 7 % faster at nz = 40 (200 x 200 x 40)."""
@@ -31,18 +31,18 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
     """Explicit update of the ``ny`` rows ``(i, j, :)`` of x slab ``i`` (row start ``base``).
 
     ``wxm``, ``wxp``, ``wym``, ``wyp``: the row lies on the x-, x+, y-, y+ wall (that
-    offset is then 0, see :func:`~solution_field.kernels.rows._face_term`).  A ``full``
+    offset is then 0, see :func:`~solution_field.kernels.rows.face_term`).  A ``full``
     row (no x or y wall, and the row and its four neighbour rows all solution) runs in a
     branch-free loop with plain differences, the floor and ceiling ghost terms chosen by a
     select (the z neighbours are read and discarded there: a full row is never the first
     or last of the array).  With ``runs`` (short rows, ``nz <`` :data:`RUNS_BELOW_NZ`;
     ``z_wall`` the floor and ceiling flags of each cell ``p = j nz + k``) each run of
     consecutive full rows is one loop over its cells
-    (:func:`~solution_field.kernels.rows._full_run`), its reaction rates in ``run_lane``;
+    (:func:`~solution_field.kernels.rows.full_run`), its reaction rates in ``run_lane``;
     otherwise two full rows in a row share one loop
-    (:func:`~solution_field.kernels.rows._two_full_rows`), and a full row alone has its
+    (:func:`~solution_field.kernels.rows.two_full_rows`), and a full row alone has its
     own.  The other rows (masked) use
-    :func:`~solution_field.kernels.rows._face_term`, where an occupied neighbour adds
+    :func:`~solution_field.kernels.rows.face_term`, where an occupied neighbour adds
     ``0.0``, the same sum as skipping it: one branch-free loop over all ``nz`` cells with
     the floor and ceiling terms chosen by a select, except in the array's first and last
     row, whose outward z neighbours lie outside the array: there the cells
@@ -56,7 +56,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
     studies.bench_kernel_revision``, one thread, when written).  ``full_m``, ``full_c``,
     ``full_p``: the row-is-full flags (``(ny,)``) of the slabs ``i-1``, ``i``, ``i+1``;
     the cells' reaction rates go to the lanes ``r_lane`` (``(nz,)``, see
-    :func:`~solution_field.kernels.rows._finish_cell`).  Returns the number of active
+    :func:`~solution_field.kernels.rows.finish_cell`).  Returns the number of active
     cells with ``R(u) <= r_flag``.
     """
     literally(runs)
@@ -97,9 +97,9 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
             while (j_end < ny - 1 and full_m[j_end] and full_p[j_end]
                    and full_c[j_end + 1]):
                 j_end += 1
-            over += _full_run(u_flat, u_new_flat, z_wall, uint64(i) * sx, j * nz,
-                              j_end * nz, sx, sy, inv_h2, dt, a4, b4, a5, b5, reaction_code,
-                              rate, run_lane, r_flag)
+            over += full_run(u_flat, u_new_flat, z_wall, uint64(i) * sx, j * nz,
+                             j_end * nz, sx, sy, inv_h2, dt, a4, b4, a5, b5, reaction_code,
+                             rate, run_lane, r_flag)
             j_next = j_end
             continue
         if (full and nz >= 2 and j + 2 < ny and full_m[j + 1] and full_p[j + 1]
@@ -107,11 +107,11 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
             # rows j and j+1 both full; the loop compiled twice, once for -u^2 (the
             # reaction of every shipped scene: a select on the code per cell costs it 10 %)
             if reaction_code == 1:
-                over += _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4,
-                                       a5, b5, True, reaction_code, rate, r_lane, r_flag)
+                over += two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4,
+                                      a5, b5, True, reaction_code, rate, r_lane, r_flag)
             else:
-                over += _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4,
-                                       a5, b5, False, reaction_code, rate, r_lane, r_flag)
+                over += two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4,
+                                      a5, b5, False, reaction_code, rate, r_lane, r_flag)
             j_next = j + 2
             continue
         if full and nz >= 2:
@@ -127,8 +127,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
                 s += (a4 * uc + b4) if k == 0 else dzm
                 dzp = u_flat[c + one] - uc
                 s += (a5 * uc + b5) if k == nz - 1 else dzp
-                over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate,
-                                     u_new_flat, c, r_lane, r_flag, k)
+                over += finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate,
+                                    u_new_flat, c, r_lane, r_flag, k)
             continue
         oym = zero if wym else sy
         oyp = zero if wyp else sy
@@ -140,39 +140,39 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
                 c = base + uint64(k)
                 uc = u_flat[c]
                 s = 0.0
-                s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
-                s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
-                s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
-                s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+                s += face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+                s += face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+                s += face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+                s += face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
                 dzm = (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
                 s += (a4 * uc + b4) if k == 0 else dzm
                 dzp = (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
                 s += (a5 * uc + b5) if k == nz - 1 else dzp
-                over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                     rate, u_new_flat, c, r_lane, r_flag, k)
+                over += finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                    rate, u_new_flat, c, r_lane, r_flag, k)
             continue
         # the array's first or last row: the cells 1 <= k <= nz-2 first
         for k in range(1, nz - 1):
             c = base + uint64(k)
             uc = u_flat[c]
             s = 0.0
-            s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
-            s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
-            s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
-            s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+            s += face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+            s += face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+            s += face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+            s += face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
             s += (u_flat[c - one] - uc) if active_flat[c - one] != 0 else 0.0
             s += (u_flat[c + one] - uc) if active_flat[c + one] != 0 else 0.0
-            over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
-                                 rate, u_new_flat, c, r_lane, r_flag, k)
+            over += finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code,
+                                rate, u_new_flat, c, r_lane, r_flag, k)
         # the floor cell (k = 0) and the ceiling cell (k = nz - 1) of the row
         for k in (0, nz - 1):
             c = base + uint64(k)
             uc = u_flat[c]
             s = 0.0
-            s += _face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
-            s += _face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
-            s += _face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
-            s += _face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
+            s += face_term(u_flat, active_flat, c, oxm, zero, uc, wxm, a0, b0)
+            s += face_term(u_flat, active_flat, c, zero, oxp, uc, wxp, a1, b1)
+            s += face_term(u_flat, active_flat, c, oym, zero, uc, wym, a2, b2)
+            s += face_term(u_flat, active_flat, c, zero, oyp, uc, wyp, a3, b3)
             if k == 0:
                 s += (wall_a[4] - 1.0) * uc + wall_b[4]
             elif active_flat[c - one] != 0:
@@ -181,8 +181,8 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
                 s += (wall_a[5] - 1.0) * uc + wall_b[5]
             elif active_flat[c + one] != 0:
                 s += u_flat[c + one] - uc
-            over += _finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
-                                 u_new_flat, c, r_lane, r_flag, k)
+            over += finish_cell(uc, s, active_flat[c] != 0, inv_h2, dt, reaction_code, rate,
+                                u_new_flat, c, r_lane, r_flag, k)
     return over
 
 
@@ -192,7 +192,7 @@ def _full_rows(active_flat, i, ny, nz, out):
     """``out[j]`` (``(ny,)`` bool) = the row ``(i, j, :)`` is all active."""
     sx = uint64(ny * nz)
     for j in range(ny):
-        out[j] = _row_is_full(active_flat, uint64(i) * sx + uint64(j) * uint64(nz), nz)
+        out[j] = row_is_full(active_flat, uint64(i) * sx + uint64(j) * uint64(nz), nz)
 
 
 @njit(cache=True)
@@ -274,7 +274,7 @@ def explicit_step(u, active, inv_h2, dt, wall_a, wall_b, reaction_code, rate, r_
     masked row would visit that cell twice.  Each slab's sum is reduced over ``k`` lanes in a fixed order
     that does not depend on the thread count, though it is not the cell order of a plain
     loop (the last bits of ``partial_reaction`` differ from it).  Only the two-row loop,
-    the bulk of a large grid, is compiled apart for ``-u^2`` (:func:`~solution_field.kernels.rows._two_full_rows`,
+    the bulk of a large grid, is compiled apart for ``-u^2`` (:func:`~solution_field.kernels.rows.two_full_rows`,
     8-15 % faster when written); specialising every loop on the reaction code tripled the compile
     time.
 

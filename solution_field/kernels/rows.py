@@ -12,12 +12,12 @@ from __future__ import annotations
 
 from numba import njit, uint64
 
-from solution_field.kernels.stencil import _reaction_rate
+from solution_field.kernels.stencil import reaction_rate
 
 
 @njit(cache=True, inline="always")
-def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, c, r_lane,
-                 r_flag, k):
+def finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, c, r_lane,
+                r_flag, k):
     """Last part of one cell of :func:`explicit_step`, branch-free (selects only).
 
     ``s`` is the cell's neighbour sum (:func:`~solution_field.kernels.stencil._stencil_sum`).
@@ -27,7 +27,7 @@ def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, 
     and ``R(uc) <= r_flag``, else 0 (a NaN never is), so the caller counts such cells in
     an integer sum, which LLVM vectorises without reordering anything that rounds.
     """
-    r = _reaction_rate(uc, reaction_code, rate)
+    r = reaction_rate(uc, reaction_code, rate)
     un = uc + dt * (s * inv_h2 + r)
     u_new_flat[c] = un if is_active else uc
     r_lane[k] += r if is_active else 0.0
@@ -35,7 +35,7 @@ def _finish_cell(uc, s, is_active, inv_h2, dt, reaction_code, rate, u_new_flat, 
 
 
 @njit(cache=True, inline="always")
-def _row_is_full(active_flat, start, nz):
+def row_is_full(active_flat, start, nz):
     """True if the ``nz`` cells from flat index ``start`` (one ``(i, j, :)`` row) are all active."""
     acc = active_flat[start]
     for k in range(1, nz):
@@ -45,7 +45,7 @@ def _row_is_full(active_flat, start, nz):
 
 
 @njit(cache=True, inline="always")
-def _face_term(u_flat, active_flat, c, off_down, off_up, uc, at_wall, am1, b):
+def face_term(u_flat, active_flat, c, off_down, off_up, uc, at_wall, am1, b):
     """``d_n`` of one face of cell ``c`` (module docstring), branch-free.
 
     The neighbour is at flat index ``c - off_down + off_up`` (one of the offsets is 0).  On
@@ -59,12 +59,12 @@ def _face_term(u_flat, active_flat, c, off_down, off_up, uc, at_wall, am1, b):
 
 
 @njit(cache=True, inline="always")
-def _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4, a5, b5, square,
-                   reaction_code, rate, r_lane, r_flag):
+def two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4, a5, b5, square,
+                  reaction_code, rate, r_lane, r_flag):
     """Rows ``j`` and ``j+1`` (flat start ``base`` and ``base + sy``), both full, in one loop
     over ``k`` (see :func:`~solution_field.kernels.explicit._slab_step`): ``u_flat[c0 + sy]`` is ``uc1`` and
     ``u_flat[c1 - sy]`` is ``uc0``, read once.  ``square`` (a constant at each call site)
-    takes the reaction as ``(-u) u``, the product :func:`~solution_field.kernels.stencil._reaction_rate` forms for code 1,
+    takes the reaction as ``(-u) u``, the product :func:`~solution_field.kernels.stencil.reaction_rate` forms for code 1,
     so that loop has no select on the code.  Returns the count of ``R(u) <= r_flag``."""
     one = uint64(1)
     over = 0
@@ -97,8 +97,8 @@ def _two_full_rows(u_flat, u_new_flat, base, sx, sy, nz, inv_h2, dt, a4, b4, a5,
             r0 = (-uc0 * rate) * uc0  # rate 1: the same product as (-uc0) * uc0
             r1 = (-uc1 * rate) * uc1
         else:
-            r0 = _reaction_rate(uc0, reaction_code, rate)
-            r1 = _reaction_rate(uc1, reaction_code, rate)
+            r0 = reaction_rate(uc0, reaction_code, rate)
+            r1 = reaction_rate(uc1, reaction_code, rate)
         u_new_flat[c0] = uc0 + dt * (s0 * inv_h2 + r0)
         u_new_flat[c1] = uc1 + dt * (s1 * inv_h2 + r1)
         r_lane[k] = (r_lane[k] + r0) + r1
@@ -115,8 +115,8 @@ of short rows is one long loop instead of many short ones with scalar remainders
 
 
 @njit(cache=True)
-def _full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, b4, a5, b5,
-              reaction_code, rate, r_lane, r_flag):
+def full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, b4, a5, b5,
+             reaction_code, rate, r_lane, r_flag):
     """Cells ``p0 <= p < p1`` of the slab at flat index ``base``: a run of full rows.
 
     In a full row (:func:`~solution_field.kernels.explicit._slab_step`) the four side terms are plain differences; the
@@ -145,8 +145,8 @@ def _full_run(u_flat, u_new_flat, z_wall, base, p0, p1, sx, sy, inv_h2, dt, a4, 
             s += (a4 * uc + b4) if (w & 1) != 0 else dzm
             dzp = u_flat[c + one] - uc
             s += (a5 * uc + b5) if (w & 2) != 0 else dzp
-            over += _finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate, u_new_flat,
-                                 c, r_lane, r_flag, q0 + t)
+            over += finish_cell(uc, s, True, inv_h2, dt, reaction_code, rate, u_new_flat,
+                                c, r_lane, r_flag, q0 + t)
         start = stop
     return over
 

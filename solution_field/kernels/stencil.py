@@ -40,7 +40,7 @@ def _stencil_sum(u, active, i, j, k, nx, ny, nz, uc, wall_a, wall_b):
 
 
 @njit(cache=True, inline="always")
-def _reaction_rate(uc, reaction_code, rate):
+def reaction_rate(uc, reaction_code, rate):
     """``R(u)``: 0, ``-rate u^2`` or ``-rate u`` for codes 0, 1, 2.
 
     Written with selects, ``(-u rate) u`` or ``(-rate) u`` (for code 1 with rate 1 the same
