@@ -105,3 +105,70 @@ def test_the_modules_of_experiments_import_each_other_without_a_cycle():
     assert not cycle, "import cycle: " + " -> ".join(cycle)
     # the rule can fail: a cycle is found when there is one
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+
+
+RUNTIME = ("gel_errors", "gels", "solution_field", "chemotaxis", "experiments", "analysis")
+
+
+def _private_imports(path: Path):
+    """``module.name`` for every ``from module import _name`` of a project module in the
+    file (``import x as _x`` of the standard library is not one)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            if node.module.split(".")[0] in RUNTIME + ("studies",):
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                        yield f"{node.module}.{alias.name}"
+
+
+@pytest.mark.parametrize("package", RUNTIME)
+def test_no_private_name_crosses_a_module_boundary(package):
+    """A name with a leading underscore stays in its module (issue 31: the solution
+    kernels' rows imported the stencil's ``_reaction_rate``)."""
+    found = [f"{path.relative_to(ROOT)}: {name}" for path in sorted((ROOT / package).rglob("*.py"))
+             for name in _private_imports(path)]
+    assert found == []
+
+
+def test_the_private_import_rule_can_fail(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("from solution_field.kernels.stencil import _stencil_sum\n"
+                   "import time as _time\nfrom gels import __version__\n")
+    assert list(_private_imports(bad)) == ["solution_field.kernels.stencil._stencil_sum"]
+
+
+def _layers_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("layers", ROOT / "docs" / "_ext" / "layers.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_development_page_shows_the_layers_the_imports_draw():
+    """docs/development.md's picture is the one docs/_ext/layers.py draws from the code
+    (redraw with ``python docs/_ext/layers.py --write``)."""
+    layers = _layers_script()
+    assert layers.page_block(layers.PAGE.read_text()) == layers.picture()
+
+
+def test_each_package_imports_only_packages_on_lower_floors():
+    layers = _layers_script()
+    graph = layers.package_graph(layers.folder_imports())
+    level = layers.floors(graph)
+    for package, names in graph.items():
+        for name in names:
+            assert level[name] < level[package], f"{package} imports {name}"
+    assert level["gel_errors"] == 0 and level["studies"] == max(level.values())
+    # the rules can fail: a cycle has no floors, a folder without a line is named
+    with pytest.raises(ValueError, match="cycle"):
+        layers.floors({"a": {"b"}, "b": {"a"}})
+
+
+def test_a_folder_without_a_line_on_the_page_is_named(monkeypatch):
+    layers = _layers_script()
+    monkeypatch.delitem(layers.FOLDERS, "gels/bz_reaction")
+    with pytest.raises(KeyError, match="gels/bz_reaction"):
+        layers.picture()

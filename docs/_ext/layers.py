@@ -1,0 +1,142 @@
+"""The picture of the layers and folders on the development page, drawn from the code's
+imports, so that it cannot drift: ``tests/test_layers.py`` fails when the page's picture
+is not the one this script draws.
+
+    python docs/_ext/layers.py            print the picture
+    python docs/_ext/layers.py --write    write it into docs/development.md
+
+A package's floor is one above the highest floor it imports (every import counts, at
+module level or inside a function, except that of a module by name, as the command line
+reaches the studies); a folder's line says what it holds (:data:`FOLDERS`) and what it
+imports.  A new folder without a line is an error.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PAGE = ROOT / "docs" / "development.md"
+BEGIN = "<!-- layers: drawn by docs/_ext/layers.py from the imports; do not edit by hand -->"
+END = "<!-- /layers -->"
+
+#: every package folder of the project and what it holds, one line each
+FOLDERS = {
+    "gel_errors": "the error types every package raises, and the key declarations (keys)",
+    "gels": "one gel: mesh, geometry, pressure, forces, chemistries, filaments, the lone-gel "
+            "stepper and the run loop",
+    "gels/bz_reaction": "the BZ reaction per element: rates, steps, implicit stage, checks, 0-D",
+    "solution_field": "the outer-solution grid for u: walls, reactions, explicit and spectral "
+                      "diffusion",
+    "solution_field/kernels": "the grid's numba kernels: stencil, rows, explicit step, exact "
+                              "reaction",
+    "chemotaxis": "the multi-gel world (coupling, contact, occupancy) and every run's recorder "
+                  "and writer",
+    "experiments": "scenes and their keys, single runs, ensembles, the command line",
+    "analysis": "measurements on run datasets (reads datasets only)",
+    "studies": "benchmarks, accuracy and stability studies, scientific studies",
+}
+
+
+def package_of(folder: str) -> str:
+    return folder.split("/")[0]
+
+
+def project_folders() -> list[str]:
+    """Every folder of the packages that holds Python modules, as ``pkg/sub``."""
+    found = set()
+    for package in {package_of(f) for f in FOLDERS}:
+        for path in (ROOT / package).rglob("*.py"):
+            found.add(path.parent.relative_to(ROOT).as_posix())
+    return sorted(found)
+
+
+def imported_packages(path: Path) -> set[str]:
+    """The project packages a module imports (``import x`` and ``from x import y``)."""
+    packages = {package_of(f) for f in FOLDERS}
+    tree = ast.parse(path.read_text(), filename=str(path))
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+        else:
+            continue
+        out |= {name.split(".")[0] for name in names} & packages
+    return out
+
+
+def folder_imports() -> dict[str, set[str]]:
+    """``{folder: packages it imports}``, its own package left out."""
+    out = {}
+    for folder in project_folders():
+        names = set()
+        for path in (ROOT / folder).glob("*.py"):
+            names |= imported_packages(path)
+        out[folder] = names - {package_of(folder)}
+    return out
+
+
+def floors(graph: dict[str, set[str]]) -> dict[str, int]:
+    """Floor of each node of ``graph`` (node -> nodes it imports): 0 for a node that
+    imports none, else one above its highest import.  A cycle is an error."""
+    out, open_ = {}, set()
+
+    def floor(node):
+        if node in out:
+            return out[node]
+        if node in open_:
+            raise ValueError(f"import cycle through {node}")
+        open_.add(node)
+        out[node] = 1 + max((floor(other) for other in graph.get(node, ())), default=-1)
+        open_.discard(node)
+        return out[node]
+
+    for node in sorted(graph):
+        floor(node)
+    return out
+
+
+def package_graph(imports: dict[str, set[str]]) -> dict[str, set[str]]:
+    graph = {}
+    for folder, names in imports.items():
+        graph.setdefault(package_of(folder), set()).update(names)
+    return graph
+
+
+def picture() -> str:
+    imports = folder_imports()
+    missing = sorted(set(imports) - set(FOLDERS))
+    if missing:
+        raise KeyError(f"folders without a line in docs/_ext/layers.py FOLDERS: {missing}")
+    level = floors(package_graph(imports))
+    width = max(len(f) for f in imports) + 2
+    lines = ["floor  folder" + " " * (width - 6) + "holds; imports"]
+    for folder in sorted(imports, key=lambda f: (-level[package_of(f)], f)):
+        names = ", ".join(sorted(imports[folder])) or "nothing of the project"
+        floor = str(level[package_of(folder)]) if "/" not in folder else ""
+        lines.append(f"{floor:>5}  {folder + '/':<{width}}{FOLDERS[folder]}")
+        lines.append(f"{'':>5}  {'':<{width}}imports: {names}")
+    return "\n".join(lines)
+
+
+def page_block(text: str) -> str:
+    """The picture as it stands between the markers of the page."""
+    start, end = text.index(BEGIN) + len(BEGIN), text.index(END)
+    return text[start:end].strip().removeprefix("```").removesuffix("```").strip("\n")
+
+
+def write() -> None:
+    text = PAGE.read_text()
+    start, end = text.index(BEGIN) + len(BEGIN), text.index(END)
+    PAGE.write_text(text[:start] + "\n```\n" + picture() + "\n```\n" + text[end:])
+
+
+if __name__ == "__main__":
+    if "--write" in sys.argv[1:]:
+        write()
+    else:
+        print(picture())
