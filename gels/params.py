@@ -83,7 +83,8 @@ class GelParams:
         check_fields(self)
         thermal = (self.temperature, self.delta_h, self.delta_s)
         if any(x is not None for x in thermal):
-            missing = [n for n, x in zip(("temperature", "delta_h", "delta_s"), thermal) if x is None]
+            missing = [n for n, x in zip(("temperature", "delta_h", "delta_s"), thermal)
+                       if x is None]
             if missing:
                 raise ParameterError(missing[0], None,
                                      "a number: temperature, delta_h and delta_s go together")

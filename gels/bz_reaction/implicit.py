@@ -14,14 +14,15 @@ IMPLICIT_MAX_ITER = 40
 @njit(cache=True, error_model="numpy")
 def implicit_stage_1(b_u, b_v, a, light, c, eps, q, f):
     """Solve ``y - c R(y) = b`` for one element, ``y = (u, v)``, ``R`` the Oregonator
-    rates (:func:`~gels.bz_reaction.rates.bz_rates_one`) and ``c > 0`` (``gamma dt`` of an implicit stage of the
-    coupled step, :func:`chemotaxis.batch.batch_implicit_reaction`).
+    rates (:func:`~gels.bz_reaction.rates.bz_rates_one`) and ``c > 0`` (``gamma dt`` of an
+    implicit stage of the coupled step, :func:`chemotaxis.batch.batch_implicit_reaction`).
 
-    Newton's method from ``y = b`` with the analytic Jacobian (:func:`~gels.bz_reaction.rates.bz_jacobian`).
-    ``R_u`` grows without bound as ``u`` falls to ``-q a^2`` from above while the left
-    side's ``u`` falls, so a root with ``u > -q a^2`` exists for any ``b``; an iterate that
-    would cross ``-q a^2`` goes halfway there instead.  Returns ``(u, v, iterations)``,
-    iterations ``IMPLICIT_MAX_ITER + 1`` when it did not converge.
+    Newton's method from ``y = b`` with the analytic Jacobian
+    (:func:`~gels.bz_reaction.rates.bz_jacobian`).  ``R_u`` grows without bound as ``u``
+    falls to ``-q a^2`` from above while the left side's ``u`` falls, so a root with
+    ``u > -q a^2`` exists for any ``b``; an iterate that would cross ``-q a^2`` goes
+    halfway there instead.  Returns ``(u, v, iterations)``, iterations
+    ``IMPLICIT_MAX_ITER + 1`` when it did not converge.
 
     Equation: docs/model.md, "Coupled step".
     """
