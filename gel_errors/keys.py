@@ -16,7 +16,6 @@ and not a validation library).
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -188,7 +187,3 @@ def between(low: float, high: float, *, open_low=False, open_high=False):
 
 def one_of(*options) -> Callable[[Any], bool]:
     return lambda x: isinstance(x, str) and x in options
-
-
-def finite_positive(x) -> bool:
-    return math.isfinite(x) and x > 0

@@ -33,7 +33,7 @@ class DieWhileWriting(_Fault):
     """The replica leaves a half-written temporary file and exits."""
 
     def install(self) -> None:
-        import experiments.run_common as run_common
+        import experiments.runs.common as run_common
 
         def dying_writer(ds, path, groups=None, **options):
             path = Path(path)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from experiments.scenes import load_scene
-from experiments.world_scene import build_world
+from experiments.scenes.world import build_world
 
 T_END = 2.0
 LADDER = (0.08, 0.04, 0.02)

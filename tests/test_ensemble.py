@@ -12,7 +12,7 @@ import xarray as xr
 
 from ensemble_faults import DieAfterCheckpoint, DieWhileWriting
 from experiments.cli import main
-from experiments.ensemble import open_ensemble, parse_seeds, read_manifest, run_ensemble
+from experiments.ensembles.runner import open_ensemble, parse_seeds, read_manifest, run_ensemble
 from gel_errors import ParameterError
 
 SCENE = "gel-in-solution"

@@ -14,8 +14,8 @@ import pytest
 import xarray as xr
 
 from experiments.cli import main
-from experiments.ensemble import read_manifest, run_ensemble
-from experiments.run import run_scene
+from experiments.ensembles.runner import read_manifest, run_ensemble
+from experiments.runs.run import run_scene
 from gel_errors import ParameterError
 
 SCENE = "gel-in-solution"

@@ -6,10 +6,10 @@ import textwrap
 
 import pytest
 
-import experiments.ensemble as ensemble
-import experiments.ensemble_cluster as ensemble_cluster
+import experiments.ensembles.runner as ensemble
+import experiments.ensembles.cluster as ensemble_cluster
 from experiments.cli import main
-from experiments.folder_lock import folder_lock
+from experiments.files import folder_lock
 from gel_errors import ParameterError
 
 SCENE = "gel-in-solution"
@@ -58,7 +58,7 @@ ALIGN = textwrap.dedent("""
     os.environ["NUMBA_NUM_THREADS"] = str(config.NUMBA_NUM_THREADS + 1)
     numba.get_num_threads()                      # the thread pool is launched
     if sys.argv[1] == "align":
-        from experiments.ensemble import align_numba_environment
+        from experiments.ensembles.runner import align_numba_environment
         align_numba_environment()
     config.reload_config()                       # what numba's compiler does on a cache miss
     print("compiled fine")
@@ -75,7 +75,7 @@ def test_a_worker_environment_aligned_with_numba_survives_a_compile(mode, ok):
 
 COLD = textwrap.dedent("""
     import sys
-    import experiments.ensemble_cluster as ensemble_cluster
+    import experiments.ensembles.cluster as ensemble_cluster
     from experiments.cli import main
     ensemble_cluster.warm_numba_cache = lambda *args, **kwargs: None   # the workers compile
     if __name__ == "__main__":

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from experiments import MOVED
+
 ROOT = Path(__file__).resolve().parents[1]
 LOWER = ("gel_errors", "gels", "solution_field", "chemotaxis", "analysis")
 
@@ -87,7 +89,8 @@ def _cycle(graph: dict) -> list:
 
 def test_the_modules_of_experiments_import_each_other_without_a_cycle():
     """Every import counts, module-level or inside a function (the runs' shared helpers
-    live in experiments.run_common, below experiments.run and the two run loops)."""
+    live in experiments.runs.common, below experiments.runs.run and the two run loops),
+    across the folders scenes, runs and ensembles."""
     paths = sorted((ROOT / "experiments").rglob("*.py"))
     modules = {_module_name(p) for p in paths}
     graph = {}
@@ -100,6 +103,7 @@ def test_the_modules_of_experiments_import_each_other_without_a_cycle():
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 names.add(node.module)
                 names.update(f"{node.module}.{alias.name}" for alias in node.names)
+        names = {MOVED.get(n, n) for n in names}  # an old module name is the new module
         graph[_module_name(path)] = {n for n in names if n in modules and n != "experiments"}
     cycle = _cycle(graph)
     assert not cycle, "import cycle: " + " -> ".join(cycle)
@@ -172,3 +176,16 @@ def test_a_folder_without_a_line_on_the_page_is_named(monkeypatch):
     monkeypatch.delitem(layers.FOLDERS, "gels/bz_reaction")
     with pytest.raises(KeyError, match="gels/bz_reaction"):
         layers.picture()
+
+
+def test_every_old_module_name_imports_as_the_module_that_holds_it_now():
+    """experiments.MOVED (issue 31): the flat layout's names still import, as the same
+    module object, whatever else is installed."""
+    import importlib
+
+    for old, new in MOVED.items():
+        assert importlib.import_module(old) is importlib.import_module(new), old
+        assert importlib.import_module(new).__spec__.name == new
+    from experiments.world_scene import build_world
+    from experiments.scenes.world import build_world as moved
+    assert build_world is moved

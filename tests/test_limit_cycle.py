@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from experiments.scenes import load_scene
-from experiments.world_scene import build_world
+from experiments.scenes.world import build_world
 from gels.bz_params import BZParams
 from gel_errors import ParameterError
 from gels.limit_cycle import limit_cycle, oregonator_rates

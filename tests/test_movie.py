@@ -11,8 +11,8 @@ from analysis.movie import movie_frames
 from analysis.synthetic import rotating_assembly
 from chemotaxis.output import write_dataset
 from experiments.cli import main
-from experiments.run import run_scene
-from experiments.world_scene import build_world
+from experiments.runs.run import run_scene
+from experiments.scenes.world import build_world
 from gel_errors import ParameterError
 
 

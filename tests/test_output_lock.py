@@ -12,9 +12,9 @@ import time
 import pytest
 import xarray as xr
 
-from experiments.file_lock import LockBusy, acquire
-from experiments.output_lock import lock_path, output_lock
-from experiments.run import run_scene
+from experiments.files import LockBusy, acquire
+from experiments.files import lock_path, output_lock
+from experiments.runs.run import run_scene
 from gel_errors import ParameterError
 
 

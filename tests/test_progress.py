@@ -2,7 +2,7 @@
 
 import io
 
-from experiments.progress import Progress
+from experiments.runs.progress import Progress
 
 
 def test_off_a_terminal_a_heartbeat_line_every_five_percent():

@@ -5,10 +5,10 @@ import io
 import json
 from collections import Counter
 
-import experiments.ensemble as ensemble
-import experiments.ensemble_progress as ensemble_progress
-import experiments.ensemble_replica as ensemble_replica
-from experiments.replica_status import (StatusWriter, clear_statuses, read_statuses,
+import experiments.ensembles.runner as ensemble
+import experiments.ensembles.progress as ensemble_progress
+import experiments.ensembles.replica as ensemble_replica
+from experiments.ensembles.status import (StatusWriter, clear_statuses, read_statuses,
                                         running_text, status_dir, status_path)
 
 
@@ -41,7 +41,7 @@ def test_the_writer_writes_atomically_at_most_once_per_interval_and_removes_its_
 
 def test_a_replica_task_writes_its_status_while_running_and_removes_it_when_done(tmp_path,
                                                                                  monkeypatch):
-    import experiments.run as run_module
+    import experiments.runs.run as run_module
 
     seen = []
     real = run_module.run_scene
@@ -62,7 +62,7 @@ def test_a_replica_task_writes_its_status_while_running_and_removes_it_when_done
 
 
 def test_a_failing_replica_removes_its_status_too(tmp_path, monkeypatch):
-    import experiments.run as run_module
+    import experiments.runs.run as run_module
 
     def crashing(*args, observer=None, **kwargs):
         observer(1.0, 8.0)

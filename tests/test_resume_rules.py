@@ -11,8 +11,8 @@ import xarray as xr
 
 from chemotaxis.checkpoint import checkpoint_path
 from experiments.cli import main
-from experiments.run import run_scene
-from experiments.stopping import RunInterrupted
+from experiments.runs.run import run_scene
+from experiments.runs.stopping import RunInterrupted
 
 SCENE = "gel-in-solution"
 OVER = ["run.record_every=0.5"]

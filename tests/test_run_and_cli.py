@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 
 from experiments.cli import main
-from experiments.run import run_scene
+from experiments.runs.run import run_scene
 from experiments.scenes import list_scenes
 
 
@@ -19,8 +19,8 @@ def _files(path):
 
 def test_every_shipped_scene_loads_and_builds(tmp_path):
     from experiments.scenes import load_scene
-    from experiments.world_scene import build_world, is_world_scene
-    from experiments.single_gel import build_gel
+    from experiments.scenes.world import build_world, is_world_scene
+    from experiments.runs.lone_gel import build_gel
     for name in list_scenes():
         _, scene, _ = load_scene(name)
         if is_world_scene(scene):
@@ -154,7 +154,7 @@ def _signal_mid_step(monkeypatch, at_step, signum=signal.SIGINT):
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_run_resumed_after_a_signal_mid_step_is_bit_identical(tmp_path, monkeypatch, signum):
     from chemotaxis.checkpoint import checkpoint_path
-    from experiments.stopping import RunInterrupted
+    from experiments.runs.stopping import RunInterrupted
     # dt pinned: the step numbers below are times at dt = 0.02
     over = ["run.t_end=3.0", "run.snapshot_every=1.0", "run.record_every=0.5", "run.dt=0.02"]
     straight, _ = run_scene("gel-in-solution", seed=2, overrides=over, out=tmp_path / "s.nc")
@@ -200,7 +200,7 @@ def test_every_variable_has_cf_units_and_a_long_name(tmp_path, scene):
 
 
 def test_ensemble_interrupted_in_the_parent_says_how_to_resume(monkeypatch, tmp_path, capsys):
-    import experiments.ensemble as ensemble
+    import experiments.ensembles.runner as ensemble
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

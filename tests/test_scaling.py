@@ -11,7 +11,7 @@ contact search works), elements of one gel, and grid cells around one gel.
 import numpy as np
 
 from experiments.scenes import apply_overrides, load_scene
-from experiments.world_scene import build_world
+from experiments.scenes.world import build_world
 
 KEYS = ("occupancy_cells", "exchange_cells", "contact_items")
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from experiments.scene_chemistry import build_chemistry, light_from_table, surface_from_table
+from experiments.scenes.chemistry import build_chemistry, light_from_table, surface_from_table
 from gel_errors import ParameterError
 from gels.bz import BZChemistry
 from gels.chemistry import PassiveChemistry

@@ -1,11 +1,11 @@
-"""Each scene key is declared once (experiments.scene_keys): the readers accept, check and
+"""Each scene key is declared once (experiments.scenes.keys): the readers accept, check and
 default it from that declaration, and the reference page is written from it."""
 
 import dataclasses
 
 import pytest
 
-from experiments import scene_key_docs, scene_keys
+from experiments.scenes import key_docs as scene_key_docs, keys as scene_keys
 from gel_errors import ParameterError
 from gel_errors.keys import declared, key, read_table, real, rows
 
@@ -61,3 +61,9 @@ def test_every_table_reads_its_own_defaults(table):
         required = {f.name: None for f in dataclasses.fields(cls)
                     if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING}
         assert set(required) <= set(declared(cls))
+
+
+def test_the_page_lists_the_couplings_the_world_accepts():
+    from chemotaxis.world import COUPLINGS
+
+    assert scene_keys.COUPLINGS == COUPLINGS

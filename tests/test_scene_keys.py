@@ -13,7 +13,7 @@ import tomllib
 
 import pytest
 
-from experiments.run import run_scene
+from experiments.runs.run import run_scene
 from experiments.scenes import list_scenes, load_scene_text
 from gel_errors import ParameterError
 

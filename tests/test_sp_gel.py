@@ -106,7 +106,7 @@ def test_swept_stripe_moves_the_sample_against_the_light_more_with_every_pass():
 def test_photomask_scene_runs_from_the_command_line_and_draws_a_top_view(tmp_path):
     import xarray as xr
     from analysis.plots import plot_top_view
-    from experiments.run import run_scene
+    from experiments.runs.run import run_scene
     ds, path = run_scene("sp-photomask", overrides=["gel.shape=[20,20,3]", "run.t_end=60",
                                                     "run.snapshot_every=30"], out=tmp_path / "f.nc")
     snap = xr.open_dataset(path, group="snapshots")
@@ -125,7 +125,7 @@ def test_temperature_outside_liquid_water_is_refused():
 
 
 def test_unknown_mask_file_is_refused():
-    from experiments.scene_chemistry import light_from_table
+    from experiments.scenes.chemistry import light_from_table
     with pytest.raises(ParameterError, match="light.mask"):
         light_from_table({"kind": "mask", "mask": "/no/such/mask.npy"})
 

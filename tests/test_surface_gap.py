@@ -8,7 +8,7 @@ import pytest
 from chemotaxis.reference import point_triangle_contacts
 from chemotaxis.recording import RunRecorder
 from chemotaxis.surface_gap import EXACT_RANGE, GelSurface, surface_gaps
-from experiments.world_scene import build_world
+from experiments.scenes.world import build_world
 from gels import box_mesh
 
 

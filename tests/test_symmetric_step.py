@@ -17,7 +17,7 @@ from scipy.linalg import expm
 from scipy.optimize import fsolve
 
 from experiments.scenes import load_scene
-from experiments.world_scene import build_world
+from experiments.scenes.world import build_world
 from gels.bz_reaction import bz_rates_one, implicit_stage_1
 from gels.rkc import rkc_step, stability_bound, stages_for
 from solution_field.grid import SolutionGrid

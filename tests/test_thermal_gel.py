@@ -11,7 +11,7 @@ import pytest
 
 from analysis.homeostat import branch_heights, cycle_summary, cycles
 from experiments.scenes import load_scene
-from experiments.single_gel import build_gel, run_single_gel
+from experiments.runs.lone_gel import build_gel, run_single_gel
 from gels import ParameterError
 
 

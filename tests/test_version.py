@@ -7,7 +7,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from experiments.run import run_scene
+from experiments.runs.run import run_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 

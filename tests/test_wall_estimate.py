@@ -11,7 +11,7 @@ import threading
 import time
 from types import SimpleNamespace
 
-from experiments.wall_estimate import MAX_STEPS, WallEstimate, duration_text
+from experiments.runs.wall_estimate import MAX_STEPS, WallEstimate, duration_text
 
 
 def feed(estimate, seconds_per_step, steps):

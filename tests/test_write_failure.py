@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import experiments.output_size as output_size
-import experiments.run_common as run_common
+import experiments.files as output_size
+import experiments.runs.common as run_common
 from chemotaxis.output import FAIL_WRITE_VARIABLE
 from experiments.cli import main
-from experiments.run import run_scene
+from experiments.runs.run import run_scene
 from gel_errors import WRITE_FAILED_STATUS
 
 

@@ -34,7 +34,13 @@ FOLDERS = {
                               "reaction",
     "chemotaxis": "the multi-gel world (coupling, contact, occupancy) and every run's recorder "
                   "and writer",
-    "experiments": "scenes and their keys, single runs, ensembles, the command line",
+    "experiments": "the command line, file safety (files), the old module names (MOVED)",
+    "experiments/scenes": "the shipped scenes, their reading, keys, chemistry tables, world "
+                          "builder, key docs",
+    "experiments/runs": "one run, lone gel or world: checks, resume, stopping, progress, wall "
+                        "estimate",
+    "experiments/ensembles": "the ensemble runner, folder, replica, cluster, extension, "
+                             "progress, status",
     "analysis": "measurements on run datasets (reads datasets only)",
     "studies": "benchmarks, accuracy and stability studies, scientific studies",
 }
@@ -53,8 +59,25 @@ def project_folders() -> list[str]:
     return sorted(found)
 
 
-def imported_packages(path: Path) -> set[str]:
-    """The project packages a module imports (``import x`` and ``from x import y``)."""
+def moved() -> dict[str, str]:
+    """``experiments.MOVED``, the old module names and where they are now, read from the
+    source (a module imported by an old name counts as the new one)."""
+    tree = ast.parse((ROOT / "experiments" / "__init__.py").read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "MOVED":
+            return ast.literal_eval(node.value)
+    return {}
+
+
+def _renamed(name: str, table: dict[str, str]) -> str:
+    for old, new in table.items():
+        if name == old or name.startswith(old + "."):
+            return new + name[len(old):]
+    return name
+
+
+def imported_modules(path: Path) -> set[str]:
+    """The project modules a module imports (``import x.y``, ``from x.y import z``)."""
     packages = {package_of(f) for f in FOLDERS}
     tree = ast.parse(path.read_text(), filename=str(path))
     out = set()
@@ -62,22 +85,49 @@ def imported_packages(path: Path) -> set[str]:
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names = [node.module]
+            names = [node.module] + [f"{node.module}.{alias.name}" for alias in node.names]
         else:
             continue
-        out |= {name.split(".")[0] for name in names} & packages
-    return out
+        out |= {name for name in names if name.split(".")[0] in packages}
+    table = moved()
+    return {_renamed(name, table) for name in out}
+
+
+def _inside(package: str, name: str) -> str | None:
+    """The part of ``package`` that the module ``name`` is in (a subfolder or a top-level
+    module of it), or None when that is not a file or folder of the package."""
+    parts = name.split(".")
+    if parts[0] != package or len(parts) < 2:
+        return None
+    here = ROOT / package / parts[1]
+    return parts[1] if here.is_dir() or here.with_suffix(".py").is_file() else None
 
 
 def folder_imports() -> dict[str, set[str]]:
     """``{folder: packages it imports}``, its own package left out."""
+    return {folder: {name.split(".")[0] for name in names} - {package_of(folder)}
+            for folder, names in _modules_by_folder().items()}
+
+
+def _modules_by_folder() -> dict[str, set[str]]:
     out = {}
     for folder in project_folders():
-        names = set()
+        out[folder] = set()
         for path in (ROOT / folder).glob("*.py"):
-            names |= imported_packages(path)
-        out[folder] = names - {package_of(folder)}
+            out[folder] |= imported_modules(path)
     return out
+
+
+def parts_imported(folder: str) -> set[str]:
+    """The other parts of its own package (subfolders, top-level modules) ``folder``
+    imports."""
+    package = package_of(folder)
+    own = folder.split("/")[1] if "/" in folder else None
+    names = _modules_by_folder()[folder]
+    found = {_inside(package, name) for name in names} - {None, own, "__init__"}
+    if own is None:  # the package's own top level: its modules name each other
+        found = {p for p in found if (ROOT / package / p).is_dir()}
+    return found
 
 
 def floors(graph: dict[str, set[str]]) -> dict[str, int]:
@@ -117,6 +167,9 @@ def picture() -> str:
     lines = ["floor  folder" + " " * (width - 6) + "holds; imports"]
     for folder in sorted(imports, key=lambda f: (-level[package_of(f)], f)):
         names = ", ".join(sorted(imports[folder])) or "nothing of the project"
+        parts = sorted(parts_imported(folder))
+        if parts:
+            names += f"; of {package_of(folder)}: " + ", ".join(parts)
         floor = str(level[package_of(folder)]) if "/" not in folder else ""
         lines.append(f"{floor:>5}  {folder + '/':<{width}}{FOLDERS[folder]}")
         lines.append(f"{'':>5}  {'':<{width}}imports: {names}")

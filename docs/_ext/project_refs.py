@@ -6,8 +6,8 @@
   followed to its home).  A name that does not resolve is a warning, so the ``-W``
   build fails on it.
 * Before reading, it writes the scene-key reference ``guide/_scene_keys.md`` from
-  :mod:`experiments.scene_key_docs`, that is from the one declaration of every key
-  (:mod:`experiments.scene_keys`) that the readers read with.
+  :mod:`experiments.scenes.key_docs`, that is from the one declaration of every key
+  (:mod:`experiments.scenes.keys`) that the readers read with.
 * After the notebooks have run, it logs each one's execution time.
 * A ``py`` cross-reference in a docstring that Sphinx does not find is followed the way
   Python would follow the name (:func:`resolve_missing`).
@@ -131,7 +131,7 @@ def resolve_missing(app, env, node, contnode):
 
 
 def write_scene_keys(app):
-    from experiments import scene_key_docs
+    from experiments.scenes import key_docs as scene_key_docs
 
     out = Path(app.srcdir) / "guide" / "_scene_keys.md"
     text = scene_key_docs.markdown_tables()

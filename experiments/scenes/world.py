@@ -1,6 +1,6 @@
 """Build a :class:`chemotaxis.world.World` from a scene table.
 
-Scene layout (every key declared in :mod:`experiments.scene_keys`, read and checked
+Scene layout (every key declared in :mod:`experiments.scenes.keys`, read and checked
 there before anything is built; unknown keys are refused)::
 
     title = "..."
@@ -33,8 +33,8 @@ import os
 
 import numpy as np
 
-from experiments.scene_chemistry import bz_params as read_bz_params, gel_params, light_from_table
-from experiments.scene_keys import (START_KINDS, Box, ContactTable, GelEntry,  # noqa: F401
+from experiments.scenes.chemistry import bz_params as read_bz_params, gel_params, light_from_table
+from experiments.scenes.keys import (START_KINDS, Box, ContactTable, GelEntry,  # noqa: F401
                                     WorldChemistry, WorldGel, WorldRun, WorldScene)
 from gels import Gel, box_mesh
 from gels.bz import BZChemistry
@@ -96,7 +96,7 @@ def check_apart(world, entries) -> None:
 
 def build_world(scene: dict, seed=0):
     """The world of a world scene and its ``[run]`` table (as given).  Every table is
-    read by its declaration (:mod:`experiments.scene_keys`) before anything is built."""
+    read by its declaration (:mod:`experiments.scenes.keys`) before anything is built."""
     from chemotaxis.world import World
     from solution_field import SolutionGrid
 

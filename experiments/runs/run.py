@@ -3,17 +3,17 @@
 :func:`run_scene` loads a scene (name or path) with overrides, checks every argument
 and that the output can be written, builds a lone gel (no ``[box]``: no solution grid)
 or a world, steps it to ``t_end`` while recording, and writes the dataset atomically.
-SIGINT and SIGTERM stop the run between two whole steps (:mod:`experiments.stopping`);
+SIGINT and SIGTERM stop the run between two whole steps (:mod:`experiments.runs.stopping`);
 then, as after a failed stability check, everything recorded so far is written with
-``stop_reason`` saying why, and the run raises (:class:`~experiments.stopping.RunInterrupted`
+``stop_reason`` saying why, and the run raises (:class:`~experiments.runs.stopping.RunInterrupted`
 or the :class:`~gel_errors.StabilityError`), so the command line exits non-zero.
 
-One writer per output: the run holds ``<out>.lock`` (:mod:`experiments.output_lock`)
+One writer per output: the run holds ``<out>.lock`` (:mod:`experiments.files`)
 from before it builds anything to its end, and writes without replacing a file that
 appeared meanwhile (it keeps its result under a free name and says so).  Before the
 first step it estimates the output's size against the free space
-(:mod:`experiments.output_size`) and starts timing its first steps
-(:mod:`experiments.wall_estimate`).  A write that fails raises
+(:mod:`experiments.files`) and starts timing its first steps
+(:mod:`experiments.runs.wall_estimate`).  A write that fails raises
 :class:`~gel_errors.WriteError` saying what was kept: the checkpoint, or nothing.
 """
 
@@ -21,13 +21,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from experiments.output_lock import output_lock
-from experiments.output_path import check_output_path
-from experiments.progress import Progress
-from experiments.run_checks import check_checkpoint_every, check_run_times, check_seed
-from experiments.run_common import before_first_step, finish, stop_reason_for, write_result
+from experiments.files import output_lock
+from experiments.files import check_output_path
+from experiments.runs.progress import Progress
+from experiments.runs.checks import check_checkpoint_every, check_run_times, check_seed
+from experiments.runs.common import before_first_step, finish, stop_reason_for, write_result
 from experiments.scenes import load_scene
-from experiments.stopping import StopSignals
+from experiments.runs.stopping import StopSignals
 from gel_errors import ParameterError
 
 
@@ -53,7 +53,7 @@ def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, qu
     run on ``out`` is refused; a file that appears at ``out`` during the run is left
     alone and the result goes to ``NAME-2.nc`` (the path returned says where).
     """
-    from experiments.world_scene import is_world_scene
+    from experiments.scenes.world import is_world_scene
 
     seed = check_seed(seed)
     overrides = list(overrides)
@@ -76,7 +76,7 @@ def run_scene(scene_name=None, *, seed=0, overrides=(), out=None, t_end=None, qu
     with output_lock(out):
         if not world_scene:
             return _run_lone_gel(about, out, quiet, observer)
-        from experiments.world_run import run_world
+        from experiments.runs.world import run_world
         return run_world(about, out, quiet, checkpoint_every, source, observer,
                          keep_final_state)
 
@@ -94,7 +94,7 @@ def resume_source(out) -> Path | None:
 
 
 def _run_lone_gel(about, out, quiet, observer=None):
-    from experiments.single_gel import run_single_gel
+    from experiments.runs.lone_gel import run_single_gel
 
     run = about["scene"].get("run", {})
     progress = Progress(run.get("t_end", 100.0), not quiet, observer=observer)

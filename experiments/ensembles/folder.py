@@ -8,7 +8,7 @@ ensemble (scene, overrides, ``end_time``) and each seed's state, one of :data:`S
 * ``"running"``: submitted and not yet reported (a run killed with the parent leaves
   these; the next run reruns them);
 * ``"done"``: the file, the wall time, the stop reason, the end time reached, its final
-  state (``final_state``, see :mod:`experiments.ensemble_extension`) and, when
+  state (``final_state``, see :mod:`experiments.ensembles.extension`) and, when
   :mod:`analysis` can classify it, the outcome;
 * ``"failed"``: the error type and message; for a numerical stop also the check name and
   the stop reason (the partial file the run wrote is kept, named in ``partial_file``,
@@ -130,7 +130,7 @@ def finished_seeds(out_dir, manifest: dict | None = None) -> list[int]:
 
 def check_same_ensemble(manifest: dict, config: dict, out_dir: Path) -> None:
     """Refuse a folder holding another scene or other overrides (the end time may grow,
-    see :mod:`experiments.ensemble_extension`)."""
+    see :mod:`experiments.ensembles.extension`)."""
     old = {k: manifest.get(k) for k in config}
     if old != config:
         raise ParameterError(

@@ -4,7 +4,7 @@ Every replica of a world scene keeps its final state next to its file
 (``<replica>.nc.final.checkpoint``, :func:`chemotaxis.checkpoint.final_state_path`), and
 its manifest entry says so (``final_state``) together with the end time it reached
 (``end_time``).  Asked for a later end time, the runner resumes each done replica from
-that state (:func:`experiments.run.run_scene` with ``resume=True``); the replica's file
+that state (:func:`experiments.runs.run.run_scene` with ``resume=True``); the replica's file
 is rewritten atomically with its whole record, the same bits as one long run of its
 seed, and its final state is renewed.  An ensemble is never shortened, and one whose
 replicas kept no final state (run before final states were kept, with

@@ -15,7 +15,7 @@ import inspect
 
 import numpy as np
 
-from experiments.scene_keys import CHEMISTRY_TABLES, Surface
+from experiments.scenes.keys import CHEMISTRY_TABLES, Surface
 from gel_errors import ParameterError
 from gel_errors.keys import dotted, given, read_table, refuse_unknown
 
@@ -24,7 +24,7 @@ KINDS = tuple(CHEMISTRY_TABLES)
 
 def _arguments(table: dict) -> dict:
     """The keys of a lone gel's chemistry table (read by its kind's declaration in
-    :mod:`experiments.scene_keys`) without ``kind``, defaults filled in."""
+    :mod:`experiments.scenes.keys`) without ``kind``, defaults filled in."""
     cls = CHEMISTRY_TABLES[table.get("kind", "passive")]
     args = given(read_table(cls, table, "chemistry"))
     args.pop("kind")

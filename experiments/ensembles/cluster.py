@@ -4,11 +4,11 @@ By default a ``LocalCluster`` of ``workers`` (2) processes with one thread each,
 limited to one thread per worker (``NUMBA_NUM_THREADS=1`` in the worker environment, and
 ``numba.set_num_threads(1)`` at the start of each task for workers started elsewhere; each
 task first makes the environment agree with the count numba was imported with, see
-:func:`experiments.ensemble_replica.align_numba_environment`).  The folder is locked for the whole run
-(:mod:`experiments.folder_lock`): a second runner on it is refused, naming the holder.
+:func:`experiments.ensembles.replica.align_numba_environment`).  The folder is locked for the whole run
+(:mod:`experiments.files`): a second runner on it is refused, naming the holder.
 Before any worker starts, a tiny replica (two time steps) runs in the calling process so
 the on-disk numba cache exists and workers load kernels instead of compiling them.  A
-script that calls :func:`experiments.ensemble.run_ensemble` with the local cluster must guard its entry point
+script that calls :func:`experiments.ensembles.runner.run_ensemble` with the local cluster must guard its entry point
 with ``if __name__ == "__main__":`` (worker processes are spawned and import the script).
 
 With ``scheduler="tcp://host:8786"`` (``--scheduler``) the replicas go to an existing dask
@@ -21,7 +21,7 @@ On SLURM with dask-jobqueue (not a dependency of this project; ``pip install
 dask-jobqueue``), in a script or notebook on the login node::
 
     from dask_jobqueue import SLURMCluster
-    from experiments.ensemble import run_ensemble
+    from experiments.ensembles.runner import run_ensemble
 
     if __name__ == "__main__":
         cluster = SLURMCluster(queue="normal", cores=1, processes=1, memory="2GB",
@@ -83,7 +83,7 @@ def warm_numba_cache(scene, overrides, seed) -> None:
     A bad scene or override raises its ParameterError here, before any worker starts; a
     numerical stop is left for the replicas to report.
     """
-    from experiments.run import run_scene
+    from experiments.runs.run import run_scene
     from experiments.scenes import load_scene
 
     _, scene_dict, _ = load_scene(scene, overrides)

@@ -7,7 +7,7 @@ Each check raises :class:`~gel_errors.ParameterError` naming the value and the r
 
 from __future__ import annotations
 
-from experiments.scene_keys import WorldRun
+from experiments.scenes.keys import WorldRun
 from gel_errors import ParameterError, require_finite
 from gel_errors.keys import declared
 
@@ -35,7 +35,7 @@ def check_checkpoint_every(value, world_scene: bool):
 
 def check_run_times(run: dict, default_dt: float, default_t_end: float) -> int:
     """Check ``dt``, ``t_end``, ``record_every`` and ``frame_every`` of a ``[run]`` table
-    by their declarations (:class:`experiments.scene_keys.RunTimes`) and that the run
+    by their declarations (:class:`experiments.scenes.keys.RunTimes`) and that the run
     takes a step; return the number of steps, at least one."""
     keys = declared(WorldRun)
     dt = keys["dt"].check("run.dt", run.get("dt", default_dt))

@@ -4,7 +4,7 @@ On a terminal one line is redrawn in place at most five times a second.  Off a
 terminal (a batch job's log, a pipe) a line is printed each time another
 ``heartbeat_percent`` of the run is done, so a long run shows it is alive without
 filling the log.  An ``observer`` is called with ``(t, t_end)`` at every call, enabled
-or not (an ensemble replica's status file, :mod:`experiments.replica_status`).
+or not (an ensemble replica's status file, :mod:`experiments.ensembles.status`).
 """
 
 from __future__ import annotations

@@ -7,8 +7,8 @@ import sys
 import time as _time
 from collections import Counter
 
-from experiments.progress import Heartbeat
-from experiments.replica_status import running_text, work_done
+from experiments.runs.progress import Heartbeat
+from experiments.ensembles.status import running_text, work_done
 
 
 def tally_line(counts: Counter, outcomes: Counter, total: int) -> str:

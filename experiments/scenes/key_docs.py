@@ -1,5 +1,5 @@
 """The scene-key reference of the documentation (docs/guide/scene-keys.md), written from
-the one declaration of every key (:mod:`experiments.scene_keys`): a table per scene
+the one declaration of every key (:mod:`experiments.scenes.keys`): a table per scene
 table, a row per key with its unit, allowed values, default and meaning.
 
 The readers read each table with that same declaration
@@ -11,7 +11,7 @@ BZ scenes, 30 um in SP scenes), "1" for dimensionless numbers.
 
 from __future__ import annotations
 
-from experiments.scene_keys import TABLES
+from experiments.scenes.keys import TABLES
 from gel_errors.keys import declared, rows
 
 #: tables whose keys are the arguments of a class, described by a link to it instead

@@ -2,8 +2,8 @@
 
 The check before the first step (the output's size against the free space, the timing
 of the first steps), the attributes of the run's dataset, writing it, and raising what
-stopped the run once the output is written.  :mod:`experiments.run` (the lone gel) and
-:mod:`experiments.world_run` call these; this module imports neither, so the import
+stopped the run once the output is written.  :mod:`experiments.runs.run` (the lone gel) and
+:mod:`experiments.runs.world` call these; this module imports neither, so the import
 graph of the runs has no cycle.
 """
 
@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from chemotaxis.output import standard_attributes, write_dataset
-from experiments.output_size import check_room, estimate_bytes, record_counts
-from experiments.stopping import RunInterrupted, signal_name
-from experiments.wall_estimate import WallEstimate
+from experiments.files import check_room, estimate_bytes, record_counts
+from experiments.runs.stopping import RunInterrupted, signal_name
+from experiments.runs.wall_estimate import WallEstimate
 from gel_errors import WriteError
 from gels.simulation import steps_of
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import time as _time
 
-from experiments.scene_chemistry import build_chemistry, gel_params
-from experiments.scene_keys import FilamentKeys, LoneGel, LoneRun, LoneScene
+from experiments.scenes.chemistry import build_chemistry, gel_params
+from experiments.scenes.keys import FilamentKeys, LoneGel, LoneRun, LoneScene
 from gels import Gel, box_mesh
 from gel_errors import StabilityError
 from gel_errors.keys import dotted, read_table
@@ -33,7 +33,7 @@ def build_filaments(table, mesh, stretch: float):
 
 def build_gel(scene: dict, seed=None) -> Gel:
     """The gel of a lone-gel scene; every table is read by its declaration
-    (:mod:`experiments.scene_keys`)."""
+    (:mod:`experiments.scenes.keys`)."""
     top = read_table(LoneScene, scene, "scene")
     gel_table = read_table(LoneGel, top.gel, "gel")
     params = gel_params(gel_table.params, "gel.params")
@@ -65,7 +65,7 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
     simulation)``, when given, is called once everything is built, before the first step.
     """
     from chemotaxis.recording import RunRecorder
-    from experiments.run_common import run_attributes
+    from experiments.runs.common import run_attributes
 
     run = read_table(LoneRun, scene.get("run", {}), "run")
     gel = build_gel(scene, seed)

@@ -1,11 +1,11 @@
 """Every key of a scene, declared once: one dataclass per table, one field per key, with
 its unit, allowed values, default and meaning (:func:`gel_errors.keys.key`).
 
-The scene readers (:mod:`experiments.world_scene`, :mod:`experiments.single_gel`,
-:mod:`experiments.scene_chemistry`) read each table with
+The scene readers (:mod:`experiments.scenes.world`, :mod:`experiments.runs.lone_gel`,
+:mod:`experiments.scenes.chemistry`) read each table with
 :func:`gel_errors.keys.read_table`, so the keys a table accepts, the checks of its
 values (named by dotted path), and its defaults all come from here, and so does the
-reference page (:mod:`experiments.scene_key_docs`).  Tables whose keys are a domain
+reference page (:mod:`experiments.scenes.key_docs`).  Tables whose keys are a domain
 dataclass's fields are that dataclass: ``gel.params`` is :class:`gels.params.GelParams`,
 ``chemistry.params`` :class:`gels.bz_params.BZParams`; the BZ, SP and thermal chemistry
 tables extend :class:`gels.bz.BZKeys`, :class:`gels.sp.SPKeys` and
@@ -25,11 +25,12 @@ BZ scenes, 30 um in SP scenes), "1" for dimensionless numbers.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
+from chemotaxis.contact import Contact
 from gel_errors import ParameterError
-from gel_errors.keys import above, key, one_of, real
-from chemotaxis.contact import DEFAULT_CUTOFF, DEFAULT_STIFFNESS
+from gel_errors.keys import above, anything, key, one_of, real
 from gels.bz import BZKeys
 from gels.bz_params import BZParams
 from gels.filaments import FilamentKeys
@@ -40,7 +41,9 @@ from gels.thermal import ThermalKeys
 #: how a world's gels' chemistry starts: every gel at the homogeneous steady state of its
 #: phi (all gels in phase), or each at its own seeded random phase of the limit cycle
 START_KINDS = ("steady_state", "random_phase")
-COUPLINGS = ("symmetric", "heun", "euler")
+#: the world's couplings, for the page (:class:`chemotaxis.world.World` checks the value;
+#: ``tests/test_scene_key_docs.py`` holds the two lists equal)
+COUPLINGS = ("euler", "heun", "symmetric")
 
 
 # -- kinds of value -------------------------------------------------------------------
@@ -99,8 +102,9 @@ def _stretch_ok(x):
     return x == "equilibrium" or x > 0
 
 
-def _same(value):
-    return value
+def _table(default, shown, meaning, allowed="a table"):
+    """A key whose value is a table read by its own declaration."""
+    return key(default, allowed=allowed, default_text=shown, meaning=meaning)
 
 
 def _gels_ok(value):
@@ -109,39 +113,37 @@ def _gels_ok(value):
 
 # -- the top level ----------------------------------------------------------------------
 @dataclass(frozen=True, kw_only=True)
-class LoneScene:
-    """The top level of a lone-gel scene (no ``[box]``)."""
+class SceneTop:
+    """The top-level keys of every scene."""
 
     title: str = key("", allowed="text", kind=text, meaning="one line shown by `chemotaxis scenes`")
     description: str = key("", allowed="text", kind=text, meaning="free text")
-    gel: dict = key({}, allowed="a table", default_text="the defaults of [gel]",
-                    meaning="the gel")
-    chemistry: dict = key({}, allowed="a table", default_text="passive",
-                          meaning="the chemistry of the gel")
-    filaments: dict | None = key(None, allowed="a table", meaning="filaments embedded in the gel")
-    run: dict = key({}, allowed="a table", default_text="the defaults of [run]",
-                    meaning="time step, end time and what is recorded")
+    run: dict = _table({}, "the defaults of [run]", "time step, end time and what is recorded")
 
 
 @dataclass(frozen=True, kw_only=True)
-class WorldScene:
+class LoneScene(SceneTop):
+    """The top level of a lone-gel scene (no ``[box]``)."""
+
+    gel: dict = _table({}, "the defaults of [gel]", "the gel")
+    chemistry: dict = _table({}, "passive", "the chemistry of the gel")
+    filaments: dict | None = key(None, allowed="a table", meaning="filaments embedded in the gel")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldScene(SceneTop):
     """The top level of a world scene (a ``[box]`` of solution with ``[[gels]]``)."""
 
-    title: str = key("", allowed="text", kind=text, meaning="one line shown by `chemotaxis scenes`")
-    description: str = key("", allowed="text", kind=text, meaning="free text")
-    box: dict = key({}, allowed="a table", default_text="the defaults of [box]",
-                    meaning="the solution box; makes the scene a world scene")
-    gel: dict = key({}, allowed="a table", default_text="the defaults of [gel]",
-                    meaning="the defaults of every gel")
+    box: dict = _table({}, "the defaults of [box]",
+                       "the solution box; makes the scene a world scene")
+    gel: dict = _table({}, "the defaults of [gel]", "the defaults of every gel")
     gels: list = key(test=_gels_ok, allowed="a non-empty array of tables [[gels]]",
                      meaning="one entry per gel of the world")
-    chemistry: dict = key({"kind": "bz"}, allowed="a table", default_text="bz",
-                          meaning="the chemistry of the gels")
-    contact: dict = key({}, allowed="a table", default_text="the defaults of [contact]",
-                        meaning="the contact between gels and with the walls")
-    light: dict | None = key(None, allowed="a table (see light)", meaning="the light over the world")
-    run: dict = key({}, allowed="a table", default_text="the defaults of [run]",
-                    meaning="time step, end time and what is recorded")
+    chemistry: dict = _table({"kind": "bz"}, "bz", "the chemistry of the gels")
+    contact: dict = _table({}, "the defaults of [contact]",
+                           "the contact between gels and with the walls")
+    light: dict | None = key(None, allowed="a table (see light)",
+                             meaning="the light over the world")
 
 
 # -- the box and the gels ---------------------------------------------------------------
@@ -178,7 +180,7 @@ class LoneGel:
                        meaning="the gel's mechanical parameters")
     origin: list = key([0.0, 0.0, 0.0], unit="L0", kind=numbers(3), allowed="3 finite numbers",
                        meaning="the lowest corner of the lattice")
-    floor: object = key(False, kind=_same, test=lambda v: isinstance(v, bool) or v == "anchored",
+    floor: object = key(False, kind=anything, test=lambda v: isinstance(v, bool) or v == "anchored",
                         allowed="true (bottom layer slides on a frictionless floor), false, or "
                         "'anchored' (bottom layer bonded to the substrate)",
                         meaning="what holds the gel's bottom layer")
@@ -207,18 +209,18 @@ class GelEntry:
 
 
 # -- chemistry --------------------------------------------------------------------------
-_BZ_KIND = dict(kind=_same, test=lambda v: v == "bz", allowed="'bz'")
+_BZ_KIND = dict(kind=anything, test=lambda v: v == "bz", allowed="'bz'")
 
 
 @dataclass(frozen=True, kw_only=True)
 class WorldChemistry(BZKeys):
     """A world's ``[chemistry]``: :class:`gels.bz.BZKeys`, its parameters and its start."""
 
-    kind: str = key("bz", allowed="'bz' in a world scene", kind=_same,
+    kind: str = key("bz", allowed="'bz' in a world scene", kind=anything,
                     test=lambda v: v == "bz", meaning="the chemistry (a world's is BZ)")
     params: dict = key({}, allowed="a table (chemistry.params)", default_text="the defaults",
                        meaning="the Oregonator parameters")
-    start: str = key("steady_state", kind=_same, test=one_of(*START_KINDS),
+    start: str = key("steady_state", kind=anything, test=one_of(*START_KINDS),
                      allowed=f"one of {list(START_KINDS)}",
                      meaning="all gels in phase, or each at its own seeded phase of the "
                      "limit cycle")
@@ -248,7 +250,7 @@ class BZTable(BZKeys):
 class SPTable(SPKeys):
     """A lone gel's ``kind = "sp"`` chemistry: :class:`gels.sp.SPKeys` and its light."""
 
-    kind: str = key(kind=_same, test=lambda v: v == "sp", allowed="'sp'",
+    kind: str = key(kind=anything, test=lambda v: v == "sp", allowed="'sp'",
                     meaning="spirobenzopyran gel (`gels.sp.SPChemistry`)")
     light: dict | None = key(None, allowed="a table (see light)", meaning="the light pattern")
 
@@ -257,13 +259,13 @@ class SPTable(SPKeys):
 class ThermalTable(ThermalKeys):
     """A lone gel's ``kind = "thermal"`` chemistry: :class:`gels.thermal.ThermalKeys`."""
 
-    kind: str = key(kind=_same, test=lambda v: v == "thermal", allowed="'thermal'",
+    kind: str = key(kind=anything, test=lambda v: v == "thermal", allowed="'thermal'",
                     meaning="one uniform temperature (`gels.thermal.ThermalChemistry`)")
 
 
 @dataclass(frozen=True, kw_only=True)
 class PassiveTable:
-    kind: str = key("passive", kind=_same, test=lambda v: v == "passive",
+    kind: str = key("passive", kind=anything, test=lambda v: v == "passive",
                     allowed="'passive'", meaning="no chemistry: the gel only swells")
 
 
@@ -271,25 +273,33 @@ class PassiveTable:
 class Surface:
     """A lone BZ gel's ``chemistry.surface`` as a table."""
 
-    kind: str = key("bath", kind=_same, test=one_of("bath", "no_flux"),
+    kind: str = key("bath", kind=anything, test=one_of("bath", "no_flux"),
                     allowed="'bath' or 'no_flux'", meaning="the condition")
     u_bath: float = key(0.0, unit="1", allowed="u_bath >= 0 (checked by "
                         "gels.surface.BathSurface)", meaning="u of the bath")
 
 
 # -- contact and run --------------------------------------------------------------------
+#: the defaults of the contact, as its constructor has them
+_CONTACT = {name: p.default for name, p in inspect.signature(Contact).parameters.items()}
+
+
 @dataclass(frozen=True, kw_only=True)
 class ContactTable:
     """``[contact]``; :class:`chemotaxis.contact.Contact` checks the values (the cutoff
     against the box)."""
 
-    cutoff: float = key(DEFAULT_CUTOFF, unit="L0", allowed="0 < cutoff <= half the smaller side of the box",
+    cutoff: float = key(_CONTACT["cutoff"], unit="L0",
+                        allowed="0 < cutoff <= half the smaller side of the box",
                         meaning="the range of the repulsion")
-    stiffness: float = key(DEFAULT_STIFFNESS, unit="1", allowed="> 0", meaning="the strength of the repulsion")
-    adhesion_depth: float = key(0.0, unit="1", allowed="0 <= depth <= 0.01 (0: no adhesion)",
+    stiffness: float = key(_CONTACT["stiffness"], unit="1", allowed="> 0",
+                           meaning="the strength of the repulsion")
+    adhesion_depth: float = key(_CONTACT["adhesion_depth"], unit="1",
+                                allowed="0 <= depth <= 0.01 (0: no adhesion)",
                                 meaning="depth of the adhesive well between gels, per surface "
                                 "node (a sensitivity)")
-    adhesion_range: float = key(1.0, unit="L0", allowed="0 < range <= 5",
+    adhesion_range: float = key(_CONTACT["adhesion_range"], unit="L0",
+                                allowed="0 < range <= 5",
                                 meaning="width of the adhesive well beyond the cutoff")
 
 
@@ -302,7 +312,7 @@ _SUBSTEPS = dict(allowed="an integer >= 1 or 'auto'",
 
 @dataclass(frozen=True, kw_only=True)
 class RunTimes:
-    """The keys every ``[run]`` has; :func:`experiments.run_checks.check_run_times` adds
+    """The keys every ``[run]`` has; :func:`experiments.runs.checks.check_run_times` adds
     ``dt <= t_end``."""
 
     dt: float = key(unit="T0", kind=real, test=above(0.0), allowed="a time step > 0 (T0)",
