@@ -2,7 +2,7 @@
 
 import pytest
 
-from experiments.scene_chemistry import build_chemistry, light_from_table, surface_from_table
+from experiments.scenes.chemistry import build_chemistry, light_from_table, surface_from_table
 from gel_errors import ParameterError
 from gels.bz import BZChemistry
 from gels.chemistry import PassiveChemistry
@@ -35,10 +35,10 @@ def test_each_kind_builds_its_chemistry_with_the_table_values():
     ({"kind": "nope"}, "chemistry.kind", "one of"),
     ({"kind": "passive", "noise": 0.1}, "chemistry.noise", "one of"),
     ({"kind": "bz", "nois": 0.1}, "chemistry.nois", "noise"),
-    ({"kind": "bz", "noise": 1.5}, "noise", "0 <= noise < 1"),
+    ({"kind": "bz", "noise": 1.5}, "chemistry.noise", "0 <= noise < 1"),
     ({"kind": "bz", "surface": "sticky"}, "chemistry.surface", "bath"),
     ({"kind": "bz", "surface": {"kind": "bath", "u": 1}}, "chemistry.surface.u", "u_bath"),
-    ({"kind": "sp", "k_dark": 0}, "k_dark", "k_dark > 0"),
+    ({"kind": "sp", "k_dark": 0}, "chemistry.k_dark", "k_dark > 0"),
     ({"kind": "sp", "light": {"kind": "laser"}}, "chemistry.light.kind", "stripe"),
     ({"kind": "sp", "light": {"kind": "stripe", "widht": 2}}, "chemistry.light.widht", "width"),
     ({"kind": "bz", "params": {"epsilon": 0.3}}, "chemistry.params.epsilon", "eps"),
