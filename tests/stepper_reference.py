@@ -1,0 +1,93 @@
+"""The stored runs of the time steppers' bit test (tests/test_stepper_bits.py).
+
+Made by the code before the steppers left the World (commit b2b5053), with
+
+    PYTHONPATH=<checkout of b2b5053> python tests/stepper_reference.py --write
+
+Each case is a short run of a scene with small gels on a coarse grid; the file holds the
+final node positions, U, W and grid u (as arrays) and the budget.  One more case pickles
+a world half-way (a checkpoint of the old format) and keeps the state its continuation
+reaches, so a resume of a checkpoint written before the move is tested against the old
+code's own continuation.
+"""
+
+import hashlib
+import sys
+from pathlib import Path
+
+import numpy as np
+
+DATA = Path(__file__).parent / "data"
+REFERENCE = DATA / "stepper_bits.npz"
+CHECKPOINT = DATA / "stepper_bits_symmetric.checkpoint"
+SMALL = ["gel.shape=[5,5,5]", "box.h=2.0"]
+#: name: (scene, overrides, span in T0)
+CASES = {
+    "symmetric": ("four-square", SMALL, 3.0),
+    "heun": ("two-gels", SMALL + ["run.coupling=heun", "run.dt=0.025"], 2.0),
+    "euler": ("four-square", SMALL + ["run.coupling=euler", "run.dt=0.02"], 2.0),
+}
+#: the checkpoint case: saved at RESUME_AT, continued to RESUME_END
+RESUME_SCENE = ("two-gels", SMALL)
+RESUME_AT, RESUME_END = 1.5, 3.0
+BUDGET_KEYS = ("gels", "solution", "reaction_gels", "reaction_solution", "wall_loss",
+               "residual", "max_step_residual")
+
+
+def build(scene_name, overrides):
+    from experiments.scenes import load_scene
+    from experiments.world_scene import build_world
+    _, scene, _ = load_scene(scene_name, list(overrides))
+    return build_world(scene, 0)[0]
+
+
+def state_of(world):
+    """The arrays and numbers compared bit for bit."""
+    b = world._batch
+    out = {"positions": b.node_positions.copy(), "U": b.U.copy(), "W": b.W.copy(),
+           "u": world.grid.u.copy(),
+           "budget": np.array([world.budget[k] for k in BUDGET_KEYS]),
+           "clock": np.array([world.time, world.step_count, world.n_sub])}
+    return out
+
+
+def digest(state):
+    h = hashlib.sha256()
+    for key in sorted(state):
+        h.update(np.ascontiguousarray(state[key]).tobytes())
+    return h.hexdigest()[:16]
+
+
+def run_case(name):
+    scene, overrides, span = CASES[name]
+    world = build(scene, overrides)
+    world.run(span)
+    return state_of(world)
+
+
+def write():
+    import numba
+    from chemotaxis.checkpoint import save_checkpoint
+    arrays = {}
+    for name in CASES:
+        states = []
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            states.append(run_case(name))
+        assert digest(states[0]) == digest(states[1]), f"{name}: threads change the bits"
+        for key, value in states[0].items():
+            arrays[f"{name}/{key}"] = value
+        print(name, digest(states[0]))
+    numba.set_num_threads(1)
+    world = build(*RESUME_SCENE)
+    world.run(RESUME_AT)
+    save_checkpoint(CHECKPOINT, world, None, {"made_by": "b2b5053"})
+    world.run(RESUME_END)
+    for key, value in state_of(world).items():
+        arrays[f"resume/{key}"] = value
+    print("resume", digest(state_of(world)))
+    np.savez_compressed(REFERENCE, **arrays)
+
+
+if __name__ == "__main__" and "--write" in sys.argv:
+    write()
