@@ -2,42 +2,37 @@
 
 :class:`World` holds the gels, the solution grid (every world has one; a lone gel in a
 fixed bath runs with :class:`gels.stepping.SingleGelStepper`), the contact model
-(optional: one gel needs none) and the light, owns the clock and advances everything
-together.  The default step (``coupling="symmetric"``) is the palindrome
-``M(dt/2) C(dt) M(dt/2)`` of :meth:`World._step_symmetric`: the node move by RKC2 in two
-halves around the occupancy update and the chemistry by the IMEX scheme ARS(2,2,2),
-second order with moving gels (docs/model.md, "Coupled step").  The earlier steps
-(``"heun"``, ``"euler"``) run, in one step of length dt:
+(optional: one gel needs none) and the light, owns the clock and the state, and offers
+the parts of a step: the mechanics state of the current nodes (:meth:`World._mechanics_state`:
+contact forces, then one fused pass of geometry, pressure and node velocities with the
+floor constraint), the exchange of every surface face with the solution grid and with
+touching gels (:meth:`World.exchange`, :mod:`chemotaxis.exchange`), the solution step
+(:meth:`World._solution_step`), the occupancy of the grid from the surfaces with the
+hand-over of u (:meth:`World.update_occupancy`), the limits (:meth:`World.refresh_limits`,
+:meth:`World._contact_rate_in_move`), the checks (:meth:`World.check`: finite, phi in
+(0, 1), no inverted element, no overlap, u > -q a^2) and the activator budget of a step
+(:meth:`World._account`); the chemistry rates, the implicit reaction and the node move
+are the batch's (:class:`chemotaxis.batch.GelBatch`).
 
-1. mechanics state of every gel at ``r_n``: contact forces, then one fused pass
-   (geometry, pressure, node velocities with the floor constraint);
-2. checks on that state (finite, phi in (0, 1), no inverted element, no overlap,
-   u > -q a^2);
-3. the explicit part: exchange of every surface face with the solution grid (probes,
-   weights) and with touching gels, applied to both sides (:mod:`chemotaxis.exchange`),
-   the transport in each gel and the solution step (diffusion + reaction), by Heun's
-   method (``coupling="heun"``, :meth:`World._explicit_heun`) or one forward-Euler stage
-   (``"euler"``); then the BZ reaction in each gel over dt (docs/model.md, "Coupled
-   step");
-4. node move, in sub-steps when the mechanical or contact limit is below dt,
-   contact forces refreshed at each sub-step;
-5. occupancy of the grid from the new surfaces, with the hand-over of u from
-   covered cells to gels and from gels to uncovered cells;
-6. the activator budget of the step.
+A time stepper of :mod:`chemotaxis.steppers` composes those parts into one step, the one
+``World.coupling`` names: ``"symmetric"`` (the default, ``M(dt/2) C(dt) M(dt/2)``: the
+node move by RKC2 around the chemistry by ARS(2,2,2), second order with moving gels),
+``"heun"`` or ``"euler"`` (the earlier first-order steps; docs/model.md, "Coupled step").
+:meth:`World.step` brings the mechanics state up to date, refreshes the limits and runs
+the checks on their schedules, then hands over to the stepper.
 
-Step 1 of the next step is computed at the end of this one, right after the move
-(positions and the catalyst are final then, so it is the same state), and serves the
-hand-over of step 5 too: the gels are measured once per step.  Code that changes
-what the mechanics reads between steps (node positions, W, gel parameters such as a
-temperature) must call :meth:`World.invalidate_state` before the next step; so must code
-that writes into the grid's u in place (the budget's pass over u at the end of a step
-also answers the next step's check for a finite u; assigning ``grid.u = ...`` is seen).
-The gels' arrays are views into the stacks of :mod:`chemotaxis.batch`: one compiled
-call per part serves all gels, a lone gel being a batch of one.  A world holds plain BZ
-gels without filaments in a box of solution; a lone gel of another kind, or one in a
-fixed bath, runs with :class:`gels.stepping.SingleGelStepper`.
-The checks of step 2 are compiled yes/no passes (:mod:`chemotaxis.state_checks`);
-only a failing state runs the Python checks that build the error.
+Each step ends with the mechanics state of its final nodes and W (it serves the
+hand-over and the next step's start: the gels are measured once per step).  Code that
+changes what the mechanics reads between steps (node positions, W, gel parameters such
+as a temperature) must call :meth:`World.invalidate_state` before the next step; so must
+code that writes into the grid's u in place (the budget's pass over u at the end of a
+step also answers the next step's check for a finite u; assigning ``grid.u = ...`` is
+seen).  The gels' arrays are views into the stacks of :mod:`chemotaxis.batch`: one
+compiled call per part serves all gels, a lone gel being a batch of one.  A world holds
+plain BZ gels without filaments in a box of solution; a lone gel of another kind, or one
+in a fixed bath, runs with :class:`gels.stepping.SingleGelStepper`.  The checks are
+compiled yes/no passes (:mod:`chemotaxis.state_checks`); only a failing state runs the
+Python checks that build the error.
 """
 
 from __future__ import annotations
@@ -55,31 +50,20 @@ from chemotaxis.labels import relabel
 from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
 from chemotaxis.contact_geometry import boxes_near
 from chemotaxis.state_checks import all_finite, overlap_free
+from chemotaxis.steppers import COUPLINGS, stepper_for
 from gels.checks import check_mechanics
 from gels.constitutive import mobility
 from gel_errors import ParameterError, StabilityError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
-from gels.rkc import coefficients as rkc_coefficients, stages_for
-from gels.rkc import stage_combination as rkc_stage_combination
 from gels.simulation import Callback, Simulation, steps_of
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
                           outer_threads, threads_for)
 
 
-COUPLINGS = ("euler", "heun", "symmetric")
-#: the most a node may move in one RKC2 step of the symmetric step's node move (L0; a
-#: half step that moved a collapsing 8^3 gel's nodes by 0.8 L0 inverted an element)
-MAX_NODE_MOVE = 0.5
-MAX_MOVE_PARTS = 1000
 #: L0 added to the reach a move's nodes can close, before the contact's rate is left out
 #: of the move's stage count (:meth:`World._contact_rate_in_move`)
 NEAR_GUARD = 0.1
-#: simulated time between two limit estimates of the symmetric step (500 steps of 0.025)
-LIMIT_INTERVAL = 12.5
-#: ARS(2,2,2): gamma = 1 - 1/sqrt(2), delta = 1 - 1/(2 gamma)
-ARS_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
-ARS_DELTA = 1.0 - 1.0 / (2.0 * ARS_GAMMA)
 
 
 class GelSlot:
@@ -119,18 +103,17 @@ class World:
         stability interval the symmetric step's move may fill
     check_every, limit_every : cadence of the checks and of the limit estimates (steps;
         default every 12.5 T0 with the symmetric step, 500 steps otherwise)
-    coupling : "symmetric" (default; :meth:`_step_symmetric`), "heun" or "euler" (the
-        earlier first-order steps; see :meth:`_step`)
+    coupling : the time stepper, "symmetric" (default), "heun" or "euler" (the earlier
+        first-order steps; :mod:`chemotaxis.steppers`)
     adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
         numba's threads now and then and use the faster (:class:`gels.threads.ThreadChooser`;
         results do not depend on it); false keeps small gels on one thread
     """
 
     #: a world pickled before the coupling option existed ran the one-stage step, and
-    #: continues with it; the Heun work arrays are made on first use
+    #: continues with it
     coupling = "euler"
-    _heun_U = _heun_inflow = None
-    _rkc_work = _imex_work = None
+    _stepper = None  # the stepper of ``coupling`` (:attr:`stepper`; not pickled)
     _gel_rate = _contact_rate_bound = _well_rate_bound = 0.0  # the move's rates (refresh_limits)
     #: elements whose implicit reaction stage did not converge (the symmetric step)
     implicit_unconverged = 0
@@ -167,10 +150,7 @@ class World:
         self.safety = float(safety)
         self.check_every = int(check_every)
         if limit_every is None:
-            # the symmetric step refreshes its limits on a clock: its RKC2 move takes its
-            # stage count from them, and a long dt would otherwise refresh them rarely
-            limit_every = (max(1, round(LIMIT_INTERVAL / self.dt)) if coupling == "symmetric"
-                           else 500)
+            limit_every = self.stepper.default_limit_every(self.dt)
         self.limit_every = int(limit_every)
         self.adaptive_threads = bool(adaptive_threads)
         self.slots = [GelSlot(g) for g in self.gels]
@@ -217,15 +197,21 @@ class World:
         state = self.__dict__.copy()
         state["_batch"] = None  # views do not survive pickling: rebuilt from the gels' arrays
         state["_threads_held"] = False  # a checkpoint is written inside run()
-        state.pop("_heun_U", None)  # work arrays, remade on first use
-        state.pop("_heun_inflow", None)
-        state.pop("_rkc_work", None)
-        state.pop("_imex_work", None)
+        state.pop("_stepper", None)  # work arrays only, remade on first use
         return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)
         self._batch = GelBatch(self.slots)
+
+    @property
+    def stepper(self):
+        """The time stepper that ``coupling`` names (:mod:`chemotaxis.steppers`), made on
+        first use and again when ``coupling`` changes."""
+        stepper = self._stepper
+        if stepper is None or stepper.name != self.coupling:
+            stepper = self._stepper = stepper_for(self.coupling)
+        return stepper
 
     # -- amounts ---------------------------------------------------------------------
     def amount_in_gels(self) -> float:
@@ -358,17 +344,7 @@ class World:
         # the rates of the gel and of the contact springs add on a node in contact
         move_limit = 2.0 / (2.0 / limits["mechanics"] + contact_rate)
         self._gel_rate = 2.0 / limits["mechanics"]
-        if self.coupling == "symmetric":
-            pass  # the RKC2 move takes as many stages as its rate asks (_move_rkc)
-        elif self.mechanics_substeps == "auto":
-            self.n_sub = max(1, math.ceil(self.dt / (self.safety * move_limit)))
-        else:
-            self.n_sub = int(self.mechanics_substeps)
-            if self.dt / self.n_sub > move_limit:
-                raise StabilityError("dt_above_mechanical_limit", where="world",
-                                     step=self.step_count, time=self.time, value=self.dt,
-                                     limit=f"dt / substeps <= {move_limit:.4g}",
-                                     hint="more mechanics_substeps or mechanics_substeps='auto'")
+        self.stepper.choose_substeps(self, move_limit)
         self.max_substeps_used = max(self.max_substeps_used, self.n_sub)
         self.limits = limits
         self.binding_limit = min(limits, key=limits.get)
@@ -502,8 +478,7 @@ class World:
         return self._largest_elements  # the gels of a world are fixed; their meshes too
 
     def _step(self):
-        _t = _time
-        batch = self._batch
+        """What every step does before its stepper (:attr:`stepper`) advances it."""
         # the state at the current nodes: left by the last step (it moved the nodes and
         # computed it for the occupancy update), or computed here on the first step
         if self._state_current:
@@ -517,196 +492,10 @@ class World:
             self.check()
         before = self.budget["gels"] + self.budget["solution"]  # the totals after the last step
         parts_before = self.timers["exchange"] + self.timers["solution"]
-        if self.coupling == "symmetric":
-            self._step_symmetric(before, parts_before)
-            return
-        t0 = _t.perf_counter()
-        if self.coupling == "heun":
-            self._explicit_heun()
-            reaction_gels = batch.chemistry(self.dt, self.time, transport=False)
-        else:  # forward Euler: the transport and the reaction in one call
-            self.exchange()
-            reaction_gels = batch.chemistry(self.dt, self.time)
-            self._solution_step()
-        t3 = _t.perf_counter()
-        h = self.dt / self.n_sub
-        for sub in range(0 if self.hold_nodes else self.n_sub):
-            if sub > 0:
-                self._mechanics_state("forces")
-            batch.move(h)
-        self._state_current = False
-        t4 = _t.perf_counter()
-        # the next step's mechanics state (positions and W are final for this step): its
-        # geometry serves the hand-over below, so the gels are not measured twice
-        self._mechanics_state()
-        self._state_current = True
-        t4b = _t.perf_counter()
-        if not (self.hold_nodes or self.hold_occupancy):
-            self.update_occupancy()
-        t5 = _t.perf_counter()
-        # exchange() and _solution_step() add their own times; "gels" gets the rest
-        timers = self.timers
-        timers["gels"] += (t4 - t0) - (timers["exchange"] + timers["solution"] - parts_before)
-        timers["exchange"] += t5 - t4b
-        self._account(before, reaction_gels)
-        self.step_count += 1
-        self.time = self.step_count * self.dt
-
-    def _step_symmetric(self, before, parts_before):
-        """The symmetric composition ``M(dt/2) C(dt) M(dt/2)`` (docs/model.md, "Coupled
-        step"): the node move M by RKC2 (:func:`gels.rkc.rkc_step`) and the chemistry C at
-        the frozen geometry of the mid-point by ARS(2,2,2) (:meth:`_chemistry_imex`), each
-        second order, in a palindrome, so the step is second order; the hand-over runs at
-        the mid-point, between the two halves of the move, where C then finds the labels of
-        its geometry.
-
-        On entry and on exit the mechanics state (geometry and node velocities) of the
-        current nodes and W is computed: the next step's first half starts from it."""
-        _t = _time
-        half = 0.5 * self.dt
-        timers = self.timers
-        # the parts add their own times (mechanics state: gels and contact; exchange;
-        # solution); "gels" gets the rest of the step, the occupancy goes to "exchange"
-        own_before = timers["gels"] + timers["contact"] + parts_before
-        t0 = _t.perf_counter()
-        self._move_rkc(half)
-        self._mechanics_state()
-        t1 = _t.perf_counter()
-        if not (self.hold_nodes or self.hold_occupancy):
-            self.update_occupancy()
-        t2 = _t.perf_counter()
-        reaction_gels = self._chemistry_imex()
-        self._mechanics_state("pressure")  # the velocities of the new W start the second half
-        self._move_rkc(half)
-        self._mechanics_state()
-        self._state_current = True
-        t3 = _t.perf_counter()
-        own = (timers["gels"] + timers["contact"] + timers["exchange"] + timers["solution"]
-               - own_before)
-        timers["gels"] += (t3 - t0) - (t2 - t1) - own
-        timers["exchange"] += t2 - t1
-        self._account(before, reaction_gels)
-        self.step_count += 1
-        self.time = self.step_count * self.dt
-
-    def _chemistry_imex(self):
-        """The chemistry over dt at frozen geometry by the IMEX scheme ARS(2,2,2) (Ascher,
-        Ruuth and Spiteri, Appl. Numer. Math. 25, 151, 1997; docs/model.md, "Coupled
-        step"): the exchange, the gel transport and the solution step T explicit, the
-        gels' reaction R implicit, with ``gamma = 1 - 1/sqrt(2)``, ``delta = 1 - 1/(2 gamma)``::
-
-            Y2 = y + gamma dt T(y) + gamma dt R(Y2)
-            y1 = y + dt (delta T(y) + (1 - delta) T(Y2)) + dt ((1 - gamma) R(Y2) + gamma R(y1))
-
-        Second order, L-stable in R and stiffly accurate, so the fast reaction does not
-        split from the transport.  Each T conserves the total amount (the exchange
-        moves the same flux out of one side and into the other), so the step's change of
-        the total is the reaction's increments plus the solution's reaction and wall loss
-        (the budget, :meth:`_account`).  Returns the reaction's change of U in the gels."""
-        batch, grid, dt = self._batch, self.grid, self.dt
-        gamma, delta = ARS_GAMMA, ARS_DELTA
-        U0, W0, T1, rho_U, rho_W = self._work_arrays("_imex_work", 5, batch.U.shape)
-        np.copyto(U0, batch.U)
-        np.copyto(W0, batch.W)
-        # stage 1: T at y_n, over gamma dt, then the implicit reaction
-        self.exchange(spread=False)
-        batch.chemistry(gamma * dt, self.time, reaction=False)
-        np.copyto(T1, batch.rate)
-        inflow1 = batch.inflow.copy()
-        grid.start_stages()
-        self._solution_step(gamma * dt)
-        batch.spread(grid.u.reshape(-1), gamma * dt, 1.0 / self._cell_volume)
-        grid.next_stage()
-        unconverged = batch.implicit_reaction(gamma * dt, self.time + gamma * dt, rho_U, rho_W)
-        react = (1.0 - gamma) / gamma * float(rho_U.sum())
-        # stage 2: T at Y2, then the explicit sum and the implicit reaction at t + dt.  The
-        # nodes and the occupancy stay put, but the node velocities (the solvent's flow
-        # in the transport and through the surface) follow W: they are evaluated at Y2
-        # (the nodes have not moved since the last full pass: its geometry stands)
-        self._mechanics_state("pressure")
-        self.exchange(spread=False)
-        U = batch.U
-        np.multiply(T1, delta * dt, out=U)
-        U += U0
-        U += ((1.0 - gamma) / gamma) * rho_U
-        np.multiply(rho_W, (1.0 - gamma) / gamma, out=batch.W)
-        batch.W += W0
-        batch.chemistry((1.0 - delta) * dt, self.time, reaction=False)
-        self._solution_step(dt)
-        batch.spread(grid.u.reshape(-1), dt, 1.0 / self._cell_volume)
-        grid.finish_stages(delta / gamma, 1.0 - delta)
-        unconverged += batch.implicit_reaction(gamma * dt, self.time + dt, rho_U, rho_W)
-        react += float(rho_U.sum())
-        self.implicit_unconverged += unconverged
-        for g, a, b in zip(self.gels, inflow1.tolist(), batch.inflow.tolist()):
-            g.chemistry.last_surface_inflow = delta / gamma * a + b
-        return react
-
-    def _work_arrays(self, name, count, shape):
-        """``count`` work arrays of ``shape`` kept in the attribute ``name`` (remade when
-        the shape differs; left out of checkpoints)."""
-        arrays = getattr(self, name)
-        if arrays is None or arrays[0].shape != shape:
-            arrays = tuple(np.empty(shape) for _ in range(count))
-            setattr(self, name, arrays)
-        return arrays
-
-    def _move_rkc(self, h):
-        """The node move over ``h`` by RKC2 from the current positions and velocities
-        (computed on entry), in as many parts as keep each node's travel per part within
-        ``MAX_NODE_MOVE``, each part with the fewest stages whose stability interval covers
-        ``h_part lambda / safety``, ``lambda`` the mechanical rate of the last limit estimate
-        plus the contact's when gels are near.  Leaves the geometry stale.  The recursion
-        is :func:`gels.rkc.rkc_step`'s, on the stacked arrays."""
-        if self.hold_nodes:
-            return
-        b = self._batch
-        # the gels' own rate from the last estimate; the contact's whenever two gels or a
-        # gel and a wall are near now (a contact that starts between two estimates must
-        # not find the move with too few stages: measured, an overlap stop otherwise)
-        # a gel that collapses moves its nodes by up to 20 L0/T0: the move is cut into parts
-        # that each move a node by at most MAX_NODE_MOVE (the stability bound is linear;
-        # measured, an 8^3 gel's element inverted in one half step of 0.0625 moving 0.8 L0)
-        travel = float(np.abs(b.node_velocity).max()) * h
-        parts = (min(MAX_MOVE_PARTS, max(1, math.ceil(travel / MAX_NODE_MOVE)))
-                 if math.isfinite(travel) else 1)  # not finite: the next check stops the run
-        h /= parts
-        rate = self._gel_rate
-        if self._contact_rate_bound:
-            # per part: a node travels at most travel / parts (the velocities of the start)
-            rate += (self._contact_rate_bound if parts > 1
-                     else self._contact_rate_in_move(travel))
-        s = stages_for(h * rate / self.safety)
-        self.n_sub = s * parts
-        self.max_substeps_used = max(self.max_substeps_used, s * parts)
-        for part in range(parts):
-            if part > 0:
-                self._mechanics_state("forces")
-            self._rkc_step(h, s)
-
-    def _rkc_step(self, h, s):
-        """One RKC2 step of the nodes over ``h`` in ``s`` stages from the current
-        positions and velocities."""
-        b = self._batch
-        mut1, mu, nu, mut, gt = rkc_coefficients(s)
-        r = b.node_positions
-        y0, f0, prev2, prev = self._work_arrays("_rkc_work", 4, b.node_positions.shape)
-        np.copyto(y0, r)
-        np.copyto(f0, b.node_velocity)
-        np.copyto(prev2, y0)
-        np.multiply(f0, mut1 * h, out=prev)
-        prev += y0
-        for j in range(2, s + 1):
-            b.set_positions(prev)
-            self._mechanics_state("forces")
-            f = b.node_velocity
-            # Y_j into prev2 (it holds Y_{j-2}, read once here)
-            rkc_stage_combination(prev2, y0, prev, f, f0, nu[j], 1.0 - mu[j] - nu[j], mu[j],
-                                  mut[j] * h, gt[j] * h)
-            prev, prev2 = prev2, prev
-        b.set_positions(prev)
+        self.stepper.step(self, before, parts_before)
 
     def _solution_step(self, dt=None):
+        """The solution grid's step (or stage) over ``dt`` (default the world's)."""
         t = _time.perf_counter()
         dt = self.dt if dt is None else dt
         cells = self.grid.u.size
@@ -718,42 +507,9 @@ class World:
                 self.grid.step(dt, step_index=self.step_count, time=self.time)
         self.timers["solution"] += _time.perf_counter() - t
 
-    def _explicit_heun(self):
-        """The explicit part of the step (exchange, transport in the gels, solution step)
-        by Heun's method: two forward-Euler stages from the same state, then the mean of
-        the start and the second stage's result, for the gels' U and the grid's u alike
-        (docs/model.md, "Coupled step").  Each stage conserves the total amount, so the
-        mean does; the surface inflow, wall loss and solution reaction of the step are the
-        means of the stages'."""
-        batch = self._batch
-        start = self._heun_U
-        if start is None:  # a world's elements are fixed: one allocation
-            start = self._heun_U = np.empty_like(batch.U)
-            self._heun_inflow = np.empty_like(batch.inflow)
-        np.copyto(start, batch.U)
-        self.grid.start_heun()
-        for stage in range(2):
-            # each stage is one forward-Euler step of the whole explicit part from the
-            # stage's start: the fluxes and the solution step both read that state, and the
-            # fluxes reach the grid after its step (spread first, the solution step would
-            # diffuse the deposit within the stage, an O(dt^2) term per step that makes
-            # the mean first order: measured in tests/test_coupling_order.py)
-            # the nodes and the occupancy stay put over the explicit part: the second
-            # stage reuses the first stage's probes, weights and conductances
-            self.exchange(spread=False, stencils=stage == 0)
-            batch.chemistry(self.dt, self.time, reaction=False)
-            self._solution_step()
-            batch.spread(self.grid.u.reshape(-1), self.dt, 1.0 / self._cell_volume)
-            if stage == 0:
-                np.copyto(self._heun_inflow, batch.inflow)
-        U = batch.U
-        np.add(U, start, out=U)
-        U *= 0.5
-        self.grid.finish_heun()
-        for g, a, b in zip(self.gels, self._heun_inflow.tolist(), batch.inflow.tolist()):
-            g.chemistry.last_surface_inflow = 0.5 * (a + b)
-
     def _account(self, before, reaction_gels):
+        """The activator budget of the step that just ran: ``before`` the total after the
+        last step, ``reaction_gels`` the gels' reaction change in this one."""
         b = self.budget
         gels_amount = self.amount_in_gels()
         # the next step's check of a finite u reads this pass's answer

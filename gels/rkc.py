@@ -117,7 +117,7 @@ def rkc_step(y0, f0, h, s, evaluate):
     """One RKC2 step of ``dy/dt = F(y)`` from ``y0`` with ``f0 = F(y0)``; ``evaluate(y)``
     returns ``F(y)`` (it may return a buffer it reuses).  Returns ``y1`` (a new array).
 
-    The plain reference of the world's move (:meth:`chemotaxis.world.World._move_rkc`
+    The plain reference of the world's move (:meth:`chemotaxis.steppers.rkc_move.RKCMove.advance`
     runs the same recursion on the gels' stacked arrays)."""
     mut1, mu, nu, mut, gt = coefficients(s)
     prev2 = y0

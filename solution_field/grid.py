@@ -293,7 +293,7 @@ class SolutionGrid:
 
     def start_stages(self) -> None:
         """Begin the two-stage explicit part of the IMEX step (docs/model.md, "Coupled
-        step"; :meth:`chemotaxis.world.World._chemistry_imex`): keep ``u_n``.
+        step"; :meth:`chemotaxis.steppers.imex.ImexChemistry.advance`): keep ``u_n``.
 
         The caller runs stage 1 (:meth:`step` over ``gamma dt`` and its sources, giving
         ``u_2``), calls :meth:`next_stage`, runs stage 2 from ``u_2`` (:meth:`step` over

@@ -60,12 +60,14 @@ def one_run(path, span, warmup, dt=None):
             _counting(world._batch, name, counts, name)
     if world.contact is not None:
         _counting(world.contact, "forces", counts, "contact")
-    inner_move = world._move_rkc
+    stepper_move = getattr(world.stepper, "move", None)  # the symmetric step's RKC2 move
+    if stepper_move is not None:
+        inner_move = stepper_move.advance
 
-    def move(h):
-        inner_move(h)
-        counts["stages"] += world.n_sub
-    world._move_rkc = move
+        def move(w, h):
+            inner_move(w, h)
+            counts["stages"] += w.n_sub
+        stepper_move.advance = move
     for key in world.timers:
         world.timers[key] = 0.0
     steps0 = world.step_count

@@ -171,7 +171,7 @@ def test_a_fast_move_is_cut_into_parts_that_each_travel_at_most_the_limit(monkey
     """A move whose nodes would travel more than MAX_NODE_MOVE in one RKC2 step is cut into
     parts (a collapsing 8^3 gel inverted an element otherwise); the parts follow the same
     flow, so the gel ends where the single step puts it, to the step's own error."""
-    import chemotaxis.world as world_module
+    import chemotaxis.steppers.rkc_move as move_module
 
     def swelling_world():
         _, scene, _ = load_scene("gel-in-solution", [
@@ -181,15 +181,16 @@ def test_a_fast_move_is_cut_into_parts_that_each_travel_at_most_the_limit(monkey
 
     single = swelling_world()
     single.run(1.0)
-    monkeypatch.setattr(world_module, "MAX_NODE_MOVE", 0.005)
+    monkeypatch.setattr(move_module, "MAX_NODE_MOVE", 0.005)
     parted = swelling_world()
     seen = []
-    step = parted._rkc_step
+    move = parted.stepper.move
+    step = move.rkc_step
 
-    def recording_step(h, s):
-        seen.append((h, float(np.abs(parted._batch.node_velocity).max())))
-        step(h, s)
-    monkeypatch.setattr(parted, "_rkc_step", recording_step)
+    def recording_step(world, h, s):
+        seen.append((h, float(np.abs(world._batch.node_velocity).max())))
+        step(world, h, s)
+    monkeypatch.setattr(move, "rkc_step", recording_step)
     parted.run(1.0)
     assert len(seen) > 2 * parted.step_count  # more than one part per half step
     first = seen[0]
