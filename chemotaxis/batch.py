@@ -5,11 +5,15 @@ It stacks the arrays of all gels (node positions and velocities, the derived geo
 U and W, contact forces, the exchange stencils) and rebinds each gel's, chemistry's and
 world slot's arrays as *views* into the stacks, so every gel keeps its own arrays and API
 (the recorder, the detailed checks and the limits read them), while the world calls one
-kernel per part for all gels: :func:`chemotaxis.batch_mechanics.batch_mechanics` (geometry,
-pressure, F1 + F2 + contact, mobility and the floor; full or force-only), :func:`batch_exchange` (probes, fluxes, spread to the
-grid), :func:`batch_chemistry` (transport and reaction with the budget terms),
-:func:`batch_handover`, :func:`batch_state_ok`, :func:`gel_amounts`, and the power
-iterations of the mechanical limits in lockstep (:func:`gels.checks.mechanical_rates`).
+kernel per part for all gels, each in a module of its own:
+:func:`chemotaxis.batch_mechanics.batch_mechanics` (geometry, pressure, F1 + F2 + contact,
+mobility and the floor; full, force-only or pressure-only),
+:func:`chemotaxis.batch_exchange.batch_exchange` (probes, fluxes, spread to the grid),
+:func:`chemotaxis.batch_chemistry.batch_chemistry` (transport and reaction with the budget
+terms) and :func:`chemotaxis.batch_chemistry.batch_implicit_reaction`,
+:func:`chemotaxis.batch_handover.batch_handover`, :func:`chemotaxis.batch_checks.batch_state_ok`
+and :func:`chemotaxis.batch_checks.gel_amounts` (all importable from here too), and the
+power iterations of the mechanical limits in lockstep (:func:`gels.checks.mechanical_rates`).
 
 The topology is renumbered once into the stacks (element nodes, incidence, face
 neighbours, surface rows point into the stacked arrays).  Each batch kernel loops over
@@ -36,231 +40,23 @@ grid as an object.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
 
+from chemotaxis.batch_chemistry import batch_chemistry, batch_implicit_reaction
+from chemotaxis.batch_checks import batch_state_ok, gel_amounts
+from chemotaxis.batch_exchange import batch_exchange
+from chemotaxis.batch_handover import batch_handover
 from chemotaxis.batch_mechanics import FORCES, FULL, PRESSURE, batch_mechanics
-from chemotaxis.exchange import (STATUS_BLOCKED, probe_stencils, solution_fluxes,
-                                 spread_to_grid)
+from chemotaxis.exchange import spread_to_grid
 from gels.bz import BZChemistry
-from chemotaxis.state_checks import mechanics_ok
 from gels.checks import mechanical_rates, start_vector
-from chemotaxis.occupancy import nearest_element
-from gels.bz_reaction import IMPLICIT_MAX_ITER, amounts_state_ok, implicit_stage_1, react_element
 from gel_errors import ParameterError
-from gels.transport import transport_one
+
+#: the stacked kernels, importable from here as before the split
+__all__ = ["GelBatch", "require_batchable", "batch_chemistry", "batch_implicit_reaction",
+           "batch_state_ok", "gel_amounts", "batch_exchange", "batch_handover",
+           "FLOOR_FREE", "FLOOR_Z", "FLOOR_ANCHORED"]
 
 FLOOR_FREE, FLOOR_Z, FLOOR_ANCHORED = 0, 1, 2
-
-
-# -- kernels -------------------------------------------------------------------------
-
-@njit(cache=True)
-def gel_amounts(amount, element_start):
-    """``sum(U_g.sum() for g in gels)``: per-gel sums added in gel order."""
-    total = 0.0
-    for g in range(element_start.shape[0] - 1):
-        total += amount[element_start[g]:element_start[g + 1]].sum()
-    return total
-
-
-@njit(cache=True)
-def batch_state_ok(node_positions, element_min_jacobian, element_phi, U, W, element_volume,
-                   element_start, q):
-    """True when every gel passes :func:`chemotaxis.state_checks.mechanics_ok` and its
-    chemistry's :func:`gels.bz_reaction.amounts_state_ok` (``q`` per gel)."""
-    if not mechanics_ok(node_positions, element_min_jacobian, element_phi):
-        return False
-    for g in range(element_start.shape[0] - 1):
-        s, e = element_start[g], element_start[g + 1]
-        if not amounts_state_ok(U[s:e], W[s:e], element_volume[s:e], element_phi[s:e], q[g]):
-            return False
-    return True
-
-
-@njit(cache=True, parallel=True)
-def batch_exchange(face_start, element_start, U, element_volume, node_positions, element_nodes,
-                   element_centroid, element_phi, face_area_vectors, node_velocity,
-                   surface_faces, labels, h, nx, ny, nz, u_flat, advect, ut, cells, weights,
-                   conductance, solvent_rate, probe_cell, status, flux, direct, dt,
-                   inv_cell_volume, spread=True, stencils=True):
-    """One gel's side of the exchange for every gel: the solvent concentration
-    ``ut = U / (V (1 - phi))``, ``direct`` zeroed, :func:`chemotaxis.exchange.probe_stencils`
-    and :func:`chemotaxis.exchange.solution_fluxes`; then every gel's
-    :func:`chemotaxis.exchange.spread_to_grid`, in gel order.
-
-    Stacked arrays in one numbering (``surface_faces`` rows hold stacked element
-    indices; gel g's faces are rows ``face_start[g]:face_start[g+1]``); ``advect`` is
-    per gel.
-    Returns the number of faces that exchange directly with another gel.  ``spread``
-    false leaves the grid untouched (the Heun coupling spreads the fluxes after the
-    solution step, :meth:`GelBatch.spread`).  ``stencils`` false keeps the stencils,
-    conductances, solvent rates and statuses of the last call and recomputes only ``ut``
-    and the fluxes: right when neither the nodes, their velocities nor the occupancy have
-    changed since (the second stage of the Heun coupling), and then the same numbers.
-
-    Equation: docs/model.md, "Exchange between gels and solution".
-    """
-    n_direct = 0
-    for g in prange(face_start.shape[0] - 1):
-        for m in range(element_start[g], element_start[g + 1]):
-            ut[m] = U[m] / (element_volume[m] * (1.0 - element_phi[m]))
-            direct[m] = 0.0
-        s0 = face_start[g]
-        s1 = face_start[g + 1]
-        if stencils:
-            probe_stencils(node_positions, element_nodes, element_centroid, element_phi,
-                           face_area_vectors, node_velocity, surface_faces[s0:s1], labels, h,
-                           nx, ny, nz, cells[s0:s1], weights[s0:s1], conductance[s0:s1],
-                           solvent_rate[s0:s1], probe_cell[s0:s1], status[s0:s1])
-        solution_fluxes(u_flat, cells[s0:s1], weights[s0:s1], status[s0:s1],
-                        conductance[s0:s1], solvent_rate[s0:s1], ut, surface_faces[s0:s1],
-                        advect[g], flux[s0:s1])
-        for s in range(s0, s1):
-            if status[s] == STATUS_BLOCKED and probe_cell[s] >= 0:
-                owner = labels[probe_cell[s]]
-                if owner >= 0 and owner != g:
-                    n_direct += 1
-    if spread:  # serial: faces of different gels may share cells
-        spread_to_grid(cells, weights, status, flux, dt, inv_cell_volume, u_flat)
-    return n_direct
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def batch_chemistry(element_start, face_start, U, W, element_volume, element_phi,
-                    element_centroid, face_area_vectors, face_neighbor, surface_index,
-                    element_nodes, node_velocity, flux, direct, ut, light, transport, advect,
-                    reaction, eps, q, f, scheme, dt, rate, inflow, reaction_change, fallback,
-                    do_transport=True, do_reaction=True):
-    """:meth:`gels.bz.BZChemistry.step` of every gel: transport of u (docs/model.md,
-    "Transport") and the reaction (R 10-13, "BZ reaction").
-
-    ``do_transport`` / ``do_reaction`` false leave that part out for every gel (the Heun
-    coupling, :meth:`chemotaxis.world.World._explicit_heun`, runs the transport in two stages and the
-    reaction once); a part left out leaves its outputs (``inflow``, ``reaction_change``,
-    ``fallback``) as they were.
-
-    The surface flux ``flux`` and the source ``direct`` were set by the exchange, ``ut``
-    is the solvent concentration it computed from the same U, ``light`` the Phi of every
-    element (zero where dark).  Stacked arrays in one numbering (``face_neighbor``,
-    ``surface_index`` and ``element_nodes`` point into the stacks).  Per gel:
-    ``U += dt (transport + direct)``, ``inflow[g] = dt * sum(flux_g)``, the reaction of
-    :func:`gels.bz_reaction.react_element`, ``reaction_change[g]`` (sum of U after minus
-    before) and ``fallback[g]`` (the elements that sub-stepped).
-    """
-    for g in prange(element_start.shape[0] - 1):
-        e0 = element_start[g]
-        e1 = element_start[g + 1]
-        if do_transport:
-            inflow[g] = 0.0
-        if transport[g] and do_transport:
-            adv = advect[g]
-            for m in range(e0, e1):
-                acc = transport_one(ut, element_phi, element_centroid, face_area_vectors,
-                                    face_neighbor, surface_index, element_nodes,
-                                    node_velocity, flux, adv, m) + direct[m]
-                rate[m] = acc
-                U[m] += dt * acc
-            inflow[g] = dt * flux[face_start[g]:face_start[g + 1]].sum()
-        if not do_reaction:
-            continue
-        fallback[g] = 0
-        if reaction[g]:
-            before = U[e0:e1].sum()
-            n_fb = 0
-            for i in range(e0, e1):
-                n_fb += react_element(U, W, element_volume, element_phi, light[i], i, dt,
-                                      eps[g], q[g], f[g], scheme[g])
-            fallback[g] = n_fb
-            reaction_change[g] = U[e0:e1].sum() - before
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def batch_implicit_reaction(element_start, U, W, element_volume, element_phi, light, reaction,
-                            eps, q, f, c, rho_U, rho_W, unconverged):
-    """An implicit reaction stage of the coupled step for every element of every reacting
-    gel, in place on the amounts: ``Y - c V R(Y / V) = B``, B the amounts on entry
-    (:func:`gels.bz_reaction.implicit_stage_1` at fixed volume and phi).  ``rho_U``,
-    ``rho_W`` receive the increments ``Y - B`` (the reaction's part of the stage, which
-    the budget counts); ``unconverged[g]`` the elements whose Newton iteration did not
-    converge.  Elements of gels without reaction keep their amounts (increments 0)."""
-    for g in prange(element_start.shape[0] - 1):
-        e0 = element_start[g]
-        e1 = element_start[g + 1]
-        bad = 0
-        for i in range(e0, e1):
-            if not reaction[g]:
-                rho_U[i] = 0.0
-                rho_W[i] = 0.0
-                continue
-            vol = element_volume[i]
-            u, v, it = implicit_stage_1(U[i] / vol, W[i] / vol, 1.0 - element_phi[i],
-                                        light[i], c, eps[g], q[g], f[g])
-            if it > IMPLICIT_MAX_ITER:
-                bad += 1
-            rho_U[i] = u * vol - U[i]
-            rho_W[i] = v * vol - W[i]
-            U[i] += rho_U[i]
-            W[i] += rho_W[i]
-        unconverged[g] = bad
-
-
-@njit(cache=True)
-def batch_handover(element_start, U, element_volume, element_phi, element_centroid,
-                   new_cells, new_start, covered, old_cells, old_start, uncovered, u_flat, h,
-                   ny, nz, cell_volume):
-    """The world's hand-over of u between grid cells and gels, for every gel.
-
-    Per gel, in gel order: each covered cell (``new_cells`` where ``covered``) gives its
-    amount ``u h^3`` to the nearest element and is emptied; then each uncovered cell
-    (``old_cells`` where ``uncovered``) receives from its nearest element
-    ``min(ut h^3, U / (2 k))`` (at least 0; ``k`` the uncovered cells that element
-    serves), all amounts taken from the U after the covered cells' gifts
-    (docs/model.md, "Occupancy and hand-over"; the numpy oracle is
-    :func:`chemotaxis.reference.handover_reference`).
-    """
-    for g in range(element_start.shape[0] - 1):
-        e0 = element_start[g]
-        e1 = element_start[g + 1]
-        for i in range(new_start[g], new_start[g + 1]):
-            if covered[i]:
-                c = new_cells[i]
-                ci, rem = divmod(c, ny * nz)
-                cj, ck = divmod(rem, nz)
-                m = nearest_element(element_centroid, e0, e1, (ci + 0.5) * h,
-                                    (cj + 0.5) * h, (ck + 0.5) * h)
-                U[m] += u_flat[c] * cell_volume
-                u_flat[c] = 0.0
-        a = old_start[g]
-        b = old_start[g + 1]
-        n_un = 0
-        for i in range(a, b):
-            if uncovered[i]:
-                n_un += 1
-        if n_un == 0:
-            continue
-        elem = np.empty(n_un, dtype=np.int64)
-        cells = np.empty(n_un, dtype=np.int64)
-        counts = np.zeros(e1 - e0, dtype=np.int64)
-        j = 0
-        for i in range(a, b):
-            if uncovered[i]:
-                c = old_cells[i]
-                ci, rem = divmod(c, ny * nz)
-                cj, ck = divmod(rem, nz)
-                m = nearest_element(element_centroid, e0, e1, (ci + 0.5) * h,
-                                    (cj + 0.5) * h, (ck + 0.5) * h)
-                elem[j] = m
-                cells[j] = c
-                counts[m - e0] += 1
-                j += 1
-        amount = np.empty(n_un)
-        for j in range(n_un):
-            m = elem[j]
-            ut = U[m] / (element_volume[m] * (1.0 - element_phi[m]))
-            amount[j] = max(min(ut * cell_volume, 0.5 * U[m] / counts[m - e0]), 0.0)
-        for j in range(n_un):
-            U[elem[j]] -= amount[j]
-            u_flat[cells[j]] = amount[j] / cell_volume
 
 
 # -- the batch -----------------------------------------------------------------------

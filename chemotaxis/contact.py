@@ -6,7 +6,9 @@ What this module holds
 * :class:`Contact`: contact forces between the surfaces of different gels and between
   gels and the four side walls (optionally the ceiling), and the explicit-Euler step
   limit of the contact stiffness.
-* The numba kernels behind it; the surface geometry they use (closest points, boxes) and
+* The compiled search and force kernels behind it are in :mod:`chemotaxis.contact_kernels`
+  (:func:`~chemotaxis.contact_kernels.contact_forces`, :func:`~chemotaxis.contact_kernels.pair_force`,
+  importable from here too); the surface geometry they use (closest points, boxes) and
   the overlap stop check are in :mod:`chemotaxis.contact_geometry`.
 
 It knows node positions and surface triangles only: nothing about elements, chemistry,
@@ -88,19 +90,6 @@ vertices only lower the eigenvalues; the rotation of a face's normal adds a litt
 (measured 4.06 k on two pushed, deformed 4^3 gels), so ``k_eff = 4.5 k``.
 ``dt_limit(M_max) = 2 / (M_max k_eff)``; with the gel's own rate ``lambda_gel`` (:func:`gels.checks.mechanical_rate`)
 the world uses ``2 / (lambda_gel + contact.rate(M_max))``.
-
-Kernels
--------
-The broad phase compares gel bounding boxes grown by the cutoff; the narrow phase
-(:func:`_points_against_surface`) keeps the points of A inside B's grown box and the
-triangles of B whose grown box meets the points' box, bins those triangles into a
-uniform cell grid (every cell their grown box touches; cell size half of ``r_c`` + the
-largest triangle extent) and tests each point against the triangles of its own cell whose
-grown box holds it.  The cost is linear in the surface elements near the contact
-(measured: 4 gels of 10^3 nodes, 2 x 2 square 0.3 apart, 840 active pairs: 0.4 ms a call
-on one core; 8 gel widths apart: 20 us, the bounding boxes only).  Everything is serial: the
-scatter of reactions into triangle nodes runs in a fixed order, so results do not depend
-on the thread count.  The plain numpy reference is :mod:`chemotaxis.reference`.
 """
 
 from __future__ import annotations
@@ -108,305 +97,24 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from chemotaxis.contact_geometry import (bounding_box, check_box, closest_point_triangle,
-                                         triangle_boxes)
+from chemotaxis.contact_geometry import check_box
+from chemotaxis.contact_kernels import CELL_FACTOR, contact_forces, pair_force
 from gel_errors import ParameterError
+
+#: the kernels, importable from here as before the split
+__all__ = ["Contact", "contact_forces", "pair_force", "CELL_FACTOR", "DEFAULT_CUTOFF",
+           "DEFAULT_STIFFNESS", "K_EFF_FACTOR", "MAX_ADHESION_DEPTH"]
 
 #: Default contact cutoff r_c (L0) and stiffness k (kT/v0 per L0^2); see the module docstring.
 DEFAULT_CUTOFF = 0.5
 DEFAULT_STIFFNESS = 0.015
-#: Cell size of the narrow-phase grid in units of (cutoff + largest triangle extent).
-CELL_FACTOR = 0.5
 #: k_eff / k: bound on the largest contact Hessian eigenvalue per unit stiffness.
 K_EFF_FACTOR = 4.5
 #: the deepest adhesive well allowed (five times the repulsive core's k r_c^2 / 2 at the defaults)
 MAX_ADHESION_DEPTH = 0.01
 
 
-# --------------------------------------------------------------------------------------
-# Kernels
-# --------------------------------------------------------------------------------------
-
-
-@njit(cache=True)
-def _contact_with_triangle(px, py, pz, pos, t0, t1, t2):
-    """Distance of p to one triangle, the unit direction away from it, the weights.
-
-    Returns ``(s, nx, ny, nz, wa, wb, wc)`` with ``s = |p - c|``, ``n = (p - c)/s``;
-    at ``s = 0`` (p on the triangle) ``n`` is the triangle's outward unit normal.
-    """
-    ax = pos[t0, 0]
-    ay = pos[t0, 1]
-    az = pos[t0, 2]
-    bx = pos[t1, 0]
-    by = pos[t1, 1]
-    bz = pos[t1, 2]
-    cx = pos[t2, 0]
-    cy = pos[t2, 1]
-    cz = pos[t2, 2]
-    wa, wb, wc = closest_point_triangle(px, py, pz, ax, ay, az, bx, by, bz,
-                                       cx, cy, cz)
-    dx = px - (wa * ax + wb * bx + wc * cx)
-    dy = py - (wa * ay + wb * by + wc * cy)
-    dz = pz - (wa * az + wb * bz + wc * cz)
-    d = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if d > 0.0:
-        return d, dx / d, dy / d, dz / d, wa, wb, wc
-    nx = (by - ay) * (cz - az) - (bz - az) * (cy - ay)
-    ny = (bz - az) * (cx - ax) - (bx - ax) * (cz - az)
-    nz = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-    if nn > 0.0:
-        return 0.0, nx / nn, ny / nn, nz / nn, wa, wb, wc
-    return 0.0, 0.0, 0.0, 0.0, wa, wb, wc
-
-
-@njit(cache=True, inline="always")
-def pair_force(s, cutoff, stiffness, depth, width):
-    """Force along ``n`` (positive: apart) and energy of a point at distance ``s`` from the
-    other gel's surface: the repulsive core ``k/2 (r_c - s)^2`` for ``s < r_c`` and, when
-    ``depth > 0``, the adhesive well ``-depth (1 - x^2)^2``, ``x = (s - r_c) / width``, for
-    ``r_c <= s < r_c + width`` (``-depth`` inside the core): continuous with a continuous
-    force, the largest pull ``1.54 depth / width`` at ``x = 1/sqrt(3)``, none beyond.
-
-    Equation: docs/model.md, "Contact".
-    """
-    if s < cutoff:
-        gap = cutoff - s
-        return stiffness * gap, 0.5 * stiffness * gap * gap - depth
-    x = (s - cutoff) / width
-    if depth == 0.0 or x >= 1.0:
-        return 0.0, 0.0
-    one = 1.0 - x * x
-    return -4.0 * depth * x * one / width, -depth * one * one
-
-
-@njit(cache=True)
-def _points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutoff, stiffness,
-                            depth, width, force_a, force_b, pair_stats):
-    """Repel the points of gel A from the surface of gel B (and, with ``depth > 0``,
-    pull those within ``cutoff + width`` towards it, :func:`pair_force`); add forces into
-    both gels.
-
-    pos_a (na, 3), points (np,) node indices into pos_a, pos_b (nb, 3), tris_b (nt, 3)
-    int64, box_b (6,) B's bounding box (lo, hi), tri_box_b (nt, 6) the triangles' boxes
-    (:func:`triangle_boxes`), force_a (na, 3) and force_b (nb, 3) accumulate.  ``pair_stats`` (2,) or
-    (3,) float64 gets ``+= (active pairs, energy)``: the pairs within r_c of B's surface, the
-    energy of :func:`pair_force` (module docstring; docs/model.md, "Contact"); a third entry
-    is lowered to the smallest point-surface distance found within the search's reach
-    (``cutoff``, or ``cutoff + width`` with the well).  Serial scatter.
-    """
-    reach = cutoff + width if depth > 0.0 else cutoff
-    cutoff_core = cutoff
-    cutoff = reach  # the search below reaches as far as any force
-    n_tri = tris_b.shape[0]
-    n_pts = points.shape[0]
-    if n_tri == 0 or n_pts == 0:
-        return
-    inf = np.inf
-    blo = np.empty(3)
-    bhi = np.empty(3)
-    for ax in range(3):
-        blo[ax] = box_b[ax] - cutoff
-        bhi[ax] = box_b[3 + ax] + cutoff
-    # points of A inside that box, and their own box
-    cand = np.empty(n_pts, dtype=np.int64)
-    nc = 0
-    plo = np.full(3, inf)
-    phi = np.full(3, -inf)
-    for i in range(n_pts):
-        n = points[i]
-        x = pos_a[n, 0]
-        y = pos_a[n, 1]
-        z = pos_a[n, 2]
-        if blo[0] <= x <= bhi[0] and blo[1] <= y <= bhi[1] and blo[2] <= z <= bhi[2]:
-            cand[nc] = n
-            nc += 1
-            if x < plo[0]:
-                plo[0] = x
-            if x > phi[0]:
-                phi[0] = x
-            if y < plo[1]:
-                plo[1] = y
-            if y > phi[1]:
-                phi[1] = y
-            if z < plo[2]:
-                plo[2] = z
-            if z > phi[2]:
-                phi[2] = z
-    if nc == 0:
-        return
-    # triangles of B whose grown box meets the points' box
-    tsel = np.empty(n_tri, dtype=np.int64)
-    tlo = np.empty((n_tri, 3))
-    thi = np.empty((n_tri, 3))
-    nts = 0
-    extent = 0.0
-    for t in range(n_tri):
-        keep = True
-        for ax in range(3):
-            if (tri_box_b[t, 3 + ax] + cutoff < plo[ax]
-                    or tri_box_b[t, ax] - cutoff > phi[ax]):
-                keep = False
-                break
-        if keep:
-            tsel[nts] = t
-            for ax in range(3):
-                tlo[nts, ax] = tri_box_b[t, ax] - cutoff
-                thi[nts, ax] = tri_box_b[t, 3 + ax] + cutoff
-                e = tri_box_b[t, 3 + ax] - tri_box_b[t, ax]
-                if e > extent:
-                    extent = e
-            nts += 1
-    if nts == 0:
-        return
-    # uniform cell grid over the points' box
-    h = CELL_FACTOR * (cutoff + extent)
-    if not h > 0.0:
-        h = 1.0
-    dims = np.empty(3, dtype=np.int64)
-    while True:
-        total = 1
-        for ax in range(3):
-            dims[ax] = int((phi[ax] - plo[ax]) / h) + 1
-            total *= dims[ax]
-        if total <= 8 * (nc + nts) + 8:
-            break
-        h *= 1.5
-    n_cells = dims[0] * dims[1] * dims[2]
-    start = np.zeros(n_cells + 1, dtype=np.int64)
-    lohi = np.empty((nts, 6), dtype=np.int64)
-    for r in range(nts):
-        for ax in range(3):
-            lo = int(math.floor((tlo[r, ax] - plo[ax]) / h))
-            hi = int(math.floor((thi[r, ax] - plo[ax]) / h))
-            lo = max(lo, 0)
-            hi = min(hi, dims[ax] - 1)
-            lohi[r, ax] = lo
-            lohi[r, 3 + ax] = hi
-        for i in range(lohi[r, 0], lohi[r, 3] + 1):
-            for j in range(lohi[r, 1], lohi[r, 4] + 1):
-                for k in range(lohi[r, 2], lohi[r, 5] + 1):
-                    start[(i * dims[1] + j) * dims[2] + k + 1] += 1
-    for c in range(n_cells):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    cell_tris = np.empty(start[n_cells], dtype=np.int64)
-    for r in range(nts):  # ascending triangle index within every cell
-        for i in range(lohi[r, 0], lohi[r, 3] + 1):
-            for j in range(lohi[r, 1], lohi[r, 4] + 1):
-                for k in range(lohi[r, 2], lohi[r, 5] + 1):
-                    c = (i * dims[1] + j) * dims[2] + k
-                    cell_tris[fill[c]] = r
-                    fill[c] += 1
-    # narrow phase: each point against the triangles of its cell
-    n_pairs = 0
-    energy = 0.0
-    nearest = np.inf  # the smallest point-surface distance found within the reach
-    for i in range(nc):
-        n = cand[i]
-        px = pos_a[n, 0]
-        py = pos_a[n, 1]
-        pz = pos_a[n, 2]
-        ci = min(int((px - plo[0]) / h), dims[0] - 1)
-        cj = min(int((py - plo[1]) / h), dims[1] - 1)
-        ck = min(int((pz - plo[2]) / h), dims[2] - 1)
-        c = (ci * dims[1] + cj) * dims[2] + ck
-        best_s = cutoff
-        best_t = -1
-        bnx = 0.0
-        bny = 0.0
-        bnz = 0.0
-        bwa = 0.0
-        bwb = 0.0
-        bwc = 0.0
-        for q in range(start[c], start[c + 1]):
-            r = cell_tris[q]
-            if (px < tlo[r, 0] or px > thi[r, 0] or py < tlo[r, 1] or py > thi[r, 1]
-                    or pz < tlo[r, 2] or pz > thi[r, 2]):
-                continue
-            t = tsel[r]
-            s, nx, ny, nz, wa, wb, wc = _contact_with_triangle(px, py, pz, pos_b, tris_b[t, 0],
-                                                               tris_b[t, 1], tris_b[t, 2])
-            if s < best_s or (s == best_s and best_t >= 0 and t < best_t):
-                best_s = s
-                best_t = t
-                bnx = nx
-                bny = ny
-                bnz = nz
-                bwa = wa
-                bwb = wb
-                bwc = wc
-        if best_t < 0:
-            continue
-        if best_s < nearest:
-            nearest = best_s
-        f, e = pair_force(best_s, cutoff_core, stiffness, depth, width)
-        energy += e
-        if best_s < cutoff_core:
-            n_pairs += 1
-        fx = f * bnx
-        fy = f * bny
-        fz = f * bnz
-        force_a[n, 0] += fx
-        force_a[n, 1] += fy
-        force_a[n, 2] += fz
-        v0 = tris_b[best_t, 0]
-        v1 = tris_b[best_t, 1]
-        v2 = tris_b[best_t, 2]
-        force_b[v0, 0] -= bwa * fx
-        force_b[v0, 1] -= bwa * fy
-        force_b[v0, 2] -= bwa * fz
-        force_b[v1, 0] -= bwb * fx
-        force_b[v1, 1] -= bwb * fy
-        force_b[v1, 2] -= bwb * fz
-        force_b[v2, 0] -= bwc * fx
-        force_b[v2, 1] -= bwc * fy
-        force_b[v2, 2] -= bwc * fz
-    pair_stats[0] += n_pairs
-    pair_stats[1] += energy
-    if pair_stats.shape[0] > 2 and nearest < pair_stats[2]:
-        pair_stats[2] = nearest
-
-
-@njit(cache=True)
-def _wall_forces(pos, points, lo, hi, active, cutoff, stiffness, force, pair_stats):
-    """Walls ``x = lo[0], x = hi[0], y = lo[1], y = hi[1], z = hi[2]`` (each if ``active``).
-
-    pos (nn, 3), points (np,) int64, lo/hi (3,), active (5,) bool for the walls in that
-    order.  A point at signed distance ``s < r_c`` from an active wall gets ``k (r_c - s)``
-    along the wall's inward normal; ``pair_stats += (contacts, energy)``.
-
-    Equation: docs/model.md, "Contact".
-    """
-    n_pairs = 0
-    energy = 0.0
-    for i in range(points.shape[0]):
-        n = points[i]
-        for w in range(5):
-            if not active[w]:
-                continue
-            ax = w // 2 if w < 4 else 2
-            if w == 4 or w % 2 == 1:
-                s = hi[ax] - pos[n, ax]
-                sign = -1.0
-            else:
-                s = pos[n, ax] - lo[ax]
-                sign = 1.0
-            if s < cutoff:
-                gap = cutoff - s
-                force[n, ax] += sign * stiffness * gap
-                energy += 0.5 * stiffness * gap * gap
-                n_pairs += 1
-    pair_stats[0] += n_pairs
-    pair_stats[1] += energy
-
-
-# --------------------------------------------------------------------------------------
-# Python layer
-# --------------------------------------------------------------------------------------
 def _positive(name, value, allowed="a finite number > 0"):
     try:
         x = float(value)
@@ -536,78 +244,3 @@ class Contact:
         self.last_energy = float(stats[1])
         self.last_nearest = float(stats[2])
         return int(stats[0])
-
-
-@njit(cache=True)
-def contact_forces(positions, node_start, triangles, triangle_start, surface,
-                           surface_start, cutoff, stiffness, walls, ceiling, lo, hi, out,
-                           stats, depth=0.0, width=1.0):
-    """The contact forces of docs/model.md ("Contact") on stacked arrays.
-
-    The layout of :meth:`Contact.forces`.  Gel pairs whose bounding boxes (grown by the
-    cutoff) overlap search each other's surfaces: each surface node of one against the
-    triangles of the other (:func:`_points_against_surface`), then every gel near a wall
-    against it (:func:`_wall_forces`).  ``stats`` (3,) receives the contact count, the
-    energy and the smallest node-surface distance between gels within the search's reach
-    (inf when none is that near).  Returns ``(gel contacts, close work)``.
-    """
-    n_gels = node_start.shape[0] - 1
-    out[...] = 0.0
-    stats[0] = 0.0
-    stats[1] = 0.0
-    if stats.shape[0] > 2:
-        stats[2] = np.inf
-    rc = cutoff + width if depth > 0.0 else cutoff  # the broad phase's reach
-    boxes = np.empty((n_gels, 6))
-    for g in range(n_gels):
-        bounding_box(positions[node_start[g]:node_start[g + 1]], boxes[g])
-    tri_boxes = np.empty((triangles.shape[0], 6))
-    have_box = np.zeros(n_gels, dtype=np.bool_)
-    close_work = 0
-    for a in range(n_gels):
-        for b in range(a + 1, n_gels):
-            if (boxes[a, 0] > boxes[b, 3] + rc or boxes[a, 1] > boxes[b, 4] + rc
-                    or boxes[a, 2] > boxes[b, 5] + rc or boxes[b, 0] > boxes[a, 3] + rc
-                    or boxes[b, 1] > boxes[a, 4] + rc or boxes[b, 2] > boxes[a, 5] + rc):
-                continue
-            pa = positions[node_start[a]:node_start[a + 1]]
-            pb = positions[node_start[b]:node_start[b + 1]]
-            ta = triangles[triangle_start[a]:triangle_start[a + 1]]
-            tb = triangles[triangle_start[b]:triangle_start[b + 1]]
-            sa = surface[surface_start[a]:surface_start[a + 1]]
-            sb = surface[surface_start[b]:surface_start[b + 1]]
-            close_work += sa.shape[0] + tb.shape[0] + sb.shape[0] + ta.shape[0]
-            if not have_box[b]:
-                triangle_boxes(pb, tb, tri_boxes[triangle_start[b]:triangle_start[b + 1]])
-                have_box[b] = True
-            if not have_box[a]:
-                triangle_boxes(pa, ta, tri_boxes[triangle_start[a]:triangle_start[a + 1]])
-                have_box[a] = True
-            oa = out[node_start[a]:node_start[a + 1]]
-            ob = out[node_start[b]:node_start[b + 1]]
-            _points_against_surface(pa, sa, pb, tb, boxes[b],
-                                    tri_boxes[triangle_start[b]:triangle_start[b + 1]], cutoff,
-                                    stiffness, depth, width, oa, ob, stats)
-            _points_against_surface(pb, sb, pa, ta, boxes[a],
-                                    tri_boxes[triangle_start[a]:triangle_start[a + 1]], cutoff,
-                                    stiffness, depth, width, ob, oa, stats)
-    n_gel = int(stats[0])
-    rc = cutoff  # the walls only repel
-    if walls or ceiling:
-        lx = hi[0]
-        ly = hi[1]
-        lz = hi[2]
-        near = np.zeros(5, dtype=np.bool_)
-        for g in range(n_gels):
-            near[0] = walls and boxes[g, 0] < rc
-            near[1] = walls and lx - boxes[g, 3] < rc
-            near[2] = walls and boxes[g, 1] < rc
-            near[3] = walls and ly - boxes[g, 4] < rc
-            near[4] = ceiling and lz - boxes[g, 5] < rc
-            if near[0] or near[1] or near[2] or near[3] or near[4]:
-                _wall_forces(positions[node_start[g]:node_start[g + 1]],
-                             surface[surface_start[g]:surface_start[g + 1]], lo, hi, near, rc,
-                             stiffness, out[node_start[g]:node_start[g + 1]], stats)
-    return n_gel, close_work
-
-

@@ -6,7 +6,8 @@ import pytest
 import gels
 from gel_errors import ParameterError, StabilityError
 from gels.mesh import surface_triangles
-from chemotaxis.contact import Contact, _points_against_surface
+from chemotaxis.contact import Contact
+from chemotaxis.contact_kernels import points_against_surface
 from chemotaxis.contact_geometry import (bounding_box, check_no_overlap, ray_winding,
                                          surface_nodes, triangle_boxes)
 from chemotaxis.reference import (point_triangle_contacts, reference_forces,
@@ -91,7 +92,7 @@ def test_contact_pushes_each_node_away_from_the_other_surface_and_vanishes_beyon
         force_a = np.zeros_like(pa)
         force_b = np.zeros_like(pb)
         stats = np.zeros(2)
-        _points_against_surface(pa, SURF, pb, TRIS, _box(pb), _tri_boxes(pb), rc, k, 0.0, 1.0,
+        points_against_surface(pa, SURF, pb, TRIS, _box(pb), _tri_boxes(pb), rc, k, 0.0, 1.0,
                                 force_a, force_b, stats)
         assert stats[0] > 0
         s, direction, _ = point_triangle_contacts(pa[SURF], pb, TRIS)
