@@ -9,8 +9,9 @@ floor constraint), the exchange of every surface face with the solution grid and
 touching gels (:meth:`World.exchange`, :mod:`chemotaxis.exchange`), the solution step
 (:meth:`World._solution_step`), the occupancy of the grid from the surfaces with the
 hand-over of u (:meth:`World.update_occupancy`), the limits (:meth:`World.refresh_limits`,
-:meth:`World._contact_rate_in_move`), the checks (:meth:`World.check`: finite, phi in
-(0, 1), no inverted element, no overlap, u > -q a^2) and the activator budget of a step
+:meth:`World._contact_rate_in_move`; :mod:`chemotaxis.world_limits`), the checks
+(:meth:`World.check`: finite, phi in (0, 1), no inverted element, no overlap,
+u > -q a^2; :mod:`chemotaxis.world_checks`) and the activator budget of a step
 (:meth:`World._account`); the chemistry rates, the implicit reaction and the node move
 are the batch's (:class:`chemotaxis.batch.GelBatch`).
 
@@ -37,7 +38,6 @@ Python checks that build the error.
 
 from __future__ import annotations
 
-import math
 import time as _time
 from contextlib import contextmanager
 
@@ -48,22 +48,15 @@ from chemotaxis.batch import GelBatch, require_batchable
 from chemotaxis.exchange import STATUS_BLOCKED, direct_conductance
 from chemotaxis.labels import relabel
 from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
-from chemotaxis.contact_geometry import boxes_near
-from chemotaxis.state_checks import all_finite, overlap_free
 from chemotaxis.steppers import COUPLINGS, stepper_for
-from gels.checks import check_mechanics
-from gels.constitutive import mobility
-from gel_errors import ParameterError, StabilityError, require_finite
+from chemotaxis.world_checks import WorldChecks
+from chemotaxis.world_limits import NEAR_GUARD, WorldLimits  # noqa: F401 (NEAR_GUARD: as before)
+from gel_errors import ParameterError, require_finite
 from gels.mesh import FACE_NODES, surface_triangles
 from gels.simulation import Callback, Simulation, steps_of
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
                           outer_threads, threads_for)
-
-
-#: L0 added to the reach a move's nodes can close, before the contact's rate is left out
-#: of the move's stage count (:meth:`World._contact_rate_in_move`)
-NEAR_GUARD = 0.1
 
 
 class GelSlot:
@@ -87,7 +80,7 @@ class GelSlot:
         self.direct = np.zeros(mesh.n_elements)
 
 
-class World:
+class World(WorldLimits, WorldChecks):
     """Gels on the floor of a box of solution.
 
     Parameters
@@ -311,84 +304,6 @@ class World:
                 s.direct[m] += q
                 self.slots[other].direct[mb] -= q
 
-    # -- limits --------------------------------------------------------------------------------
-    def refresh_limits(self):
-        limits = {}
-        rates = self._batch.mechanical_rates(self.contact is not None)
-        limits["mechanics"] = min(np.inf if r == 0.0 else 2.0 / r for r in rates)
-        contact_rate = 0.0
-        self._contact_rate_bound = 0.0
-        if self.contact is not None:
-            # an upper bound over the nodes: the mobility of the stiffest element
-            mob = max(float(np.max(mobility(g.element_phi, g.params.lambda0, g.params.phi0)))
-                      for g in self.gels)
-            self._contact_rate_bound = self.contact.rate(mob)
-            self._well_rate_bound = self.contact.well_rate(mob)
-            if self._near_contact():
-                limits["contact"] = self.contact.dt_limit(mob)
-                contact_rate = self._contact_rate_bound
-        for gi, s in enumerate(self.slots):
-            for name, lim in s.gel.chemistry.dt_limits(s.gel).items():
-                limits[name] = min(lim, limits.get(name, math.inf))
-                if self.dt > lim:
-                    raise StabilityError(f"dt_above_{name}_limit", where=f"gel {gi}",
-                                         step=self.step_count, time=self.time, value=self.dt,
-                                         limit=f"dt <= {lim:.4g}", hint=f"use dt <= {lim:.4g}")
-        lim = self.grid.dt_limit()
-        limits["solution"] = lim
-        if self.dt > lim:
-            raise StabilityError("dt_above_solution_limit", where="solution grid",
-                                 step=self.step_count, time=self.time, value=self.dt,
-                                 limit=f"dt <= {lim:.4g}",
-                                 hint=f"use dt <= {lim:.4g} or a coarser grid")
-        # the rates of the gel and of the contact springs add on a node in contact
-        move_limit = 2.0 / (2.0 / limits["mechanics"] + contact_rate)
-        self._gel_rate = 2.0 / limits["mechanics"]
-        self.stepper.choose_substeps(self, move_limit)
-        self.max_substeps_used = max(self.max_substeps_used, self.n_sub)
-        self.limits = limits
-        self.binding_limit = min(limits, key=limits.get)
-
-    def _near_contact(self, reach=2.0):
-        """True if two gels, or a gel and a side wall, are within ``reach`` contact cutoffs
-        (plus one unit of travel) of touching, by their bounding boxes.  Gels move well
-        under a unit between two limit refreshes, so far-apart gels do not pay the contact
-        stiffness in their step."""
-        wall, pair = self._boxes_near(reach)
-        return wall or pair
-
-    def _boxes_near(self, reach=2.0):
-        margin = reach * self.contact.cutoff + 1.0
-        size = self.contact.box
-        wall, pair = boxes_near(self._batch.node_positions, self._node_start, margin,
-                                float(size[0]), float(size[1]))
-        return bool(wall), bool(pair)
-
-    def _contact_rate_in_move(self, travel):
-        """The contact's share of the rate of a move in which no node travels more than
-        ``travel``, from the contact forces of the current nodes.
-
-        Two surfaces close by at most ``2 travel``.  Where the contact search of the current
-        nodes reached that far (``Contact.reach >= cutoff + 2 travel + NEAR_GUARD``, true
-        with an adhesive well), the nearest node-surface distance it found decides: the
-        repulsive core's rate (``Contact.rate``) is charged only if that distance is below
-        ``cutoff + 2 travel + NEAR_GUARD``, else only the well's (``Contact.well_rate``),
-        when the gels' boxes are near.  Otherwise, and for the side walls, the bounding
-        boxes decide, as before (:meth:`_near_contact`).  Measured in
-        ``studies.bench_checkpoint``: gels that breathe in a gathered square have boxes
-        near in most half moves but their surfaces within reach in only part of them."""
-        c = self.contact
-        wall, pair = self._boxes_near()
-        if wall:
-            return self._contact_rate_bound
-        if not pair:
-            return 0.0
-        needed = c.cutoff + 2.0 * travel + NEAR_GUARD
-        nearest = c.last_nearest
-        if nearest is None or c.reach < needed or nearest < needed:
-            return self._contact_rate_bound
-        return self._well_rate_bound
-
     # -- stepping ------------------------------------------------------------------------------
     def _mechanics_state(self, kind="full"):
         """Contact forces and node velocities of the current nodes and W.
@@ -422,45 +337,6 @@ class World:
         """Recompute the mechanics state at the next step (after an outside change)."""
         self._state_current = False
         self._grid_finite_at = None
-
-    def check(self):
-        """The stop checks on the current state; one compiled pass each when it passes.
-
-        :mod:`chemotaxis.state_checks` answers yes or no; only a failing state runs the
-        Python checks, which raise the detailed error (the same one, in the same order).
-        """
-        if not self._state_passes():
-            self._check_detailed()
-
-    def _state_passes(self):
-        for g in self.gels:
-            g.ensure_geometry()
-        if not self._batch.state_ok():
-            return False
-        if self.contact is not None:
-            lx, ly, lz = (float(x) for x in self.contact.box)
-            if not overlap_free(self._batch.node_positions, self._node_start, self._all_triangles,
-                                self._triangle_start, lx, ly, lz, 1e-9):
-                return False
-        if self._grid_finite_at == (self.step_count,
-                                                       self.grid.u_assignments):
-            return self._grid_finite  # the budget of the last step looked at this same u
-        return bool(all_finite(self.grid.u.reshape(-1)))
-
-    def _check_detailed(self):
-        for gi, s in enumerate(self.slots):
-            check_mechanics(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
-            s.gel.chemistry.check(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
-        if self.contact is not None:
-            from chemotaxis.contact_geometry import check_no_overlap
-            check_no_overlap([s.gel.node_positions for s in self.slots],
-                             [s.triangles for s in self.slots], self.contact.box,
-                             step=self.step_count, time=self.time)
-        if not np.isfinite(self.grid.u).all():
-            bad = int(np.flatnonzero(~np.isfinite(self.grid.u.reshape(-1)))[0])
-            raise StabilityError("non_finite", where=f"solution cell {bad}", step=self.step_count,
-                                 time=self.time, value="NaN or inf", limit="finite",
-                                 hint="reduce dt")
 
     def step(self):
         """One step of the world (see the module docstring).
