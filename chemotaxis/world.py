@@ -3,17 +3,22 @@
 :class:`World` holds the gels, the solution grid (every world has one; a lone gel in a
 fixed bath runs with :class:`gels.stepping.SingleGelStepper`), the contact model
 (optional: one gel needs none) and the light, owns the clock and the state, and offers
-the parts of a step: the mechanics state of the current nodes (:meth:`World._mechanics_state`:
-contact forces, then one fused pass of geometry, pressure and node velocities with the
-floor constraint), the exchange of every surface face with the solution grid and with
-touching gels (:meth:`World.exchange`, :mod:`chemotaxis.exchange`), the solution step
-(:meth:`World._solution_step`), the occupancy of the grid from the surfaces with the
-hand-over of u (:meth:`World.update_occupancy`), the limits (:meth:`World.refresh_limits`,
-:meth:`World._contact_rate_in_move`; :mod:`chemotaxis.world_limits`), the checks
-(:meth:`World.check`: finite, phi in (0, 1), no inverted element, no overlap,
-u > -q a^2; :mod:`chemotaxis.world_checks`) and the activator budget of a step
-(:meth:`World._account`); the chemistry rates, the implicit reaction and the node move
-are the batch's (:class:`chemotaxis.batch.GelBatch`).
+the parts of a step:
+
+- the mechanics state of the current nodes (:meth:`World._mechanics_state`: contact
+  forces, then one fused pass of geometry, pressure and node velocities with the floor
+  constraint);
+- the exchange of every surface face with the solution grid and with touching gels
+  (:meth:`World.exchange`) and the occupancy of the grid from the surfaces with the
+  hand-over of u (:meth:`World.update_occupancy`), both in :mod:`chemotaxis.world_exchange`;
+- the solution step (:meth:`World._solution_step`);
+- the limits (:meth:`World.refresh_limits`, :meth:`World._contact_rate_in_move`;
+  :mod:`chemotaxis.world_limits`);
+- the checks (:meth:`World.check`: finite, phi in (0, 1), no inverted element, no
+  overlap, u > -q a^2; :mod:`chemotaxis.world_checks`);
+- the activator budget of a step (:meth:`World._account`);
+- the chemistry rates, the implicit reaction and the node move of the batch
+  (:class:`chemotaxis.batch.GelBatch`).
 
 A time stepper of :mod:`chemotaxis.steppers` composes those parts into one step, the one
 ``World.coupling`` names: ``"symmetric"`` (the default, ``M(dt/2) C(dt) M(dt/2)``: the
@@ -45,14 +50,12 @@ import numba
 import numpy as np
 
 from chemotaxis.batch import GelBatch, require_batchable
-from chemotaxis.exchange import STATUS_BLOCKED, direct_conductance
-from chemotaxis.labels import relabel
-from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
 from chemotaxis.steppers import COUPLINGS, stepper_for
 from chemotaxis.world_checks import WorldChecks
+from chemotaxis.world_exchange import WorldExchange
 from chemotaxis.world_limits import NEAR_GUARD, WorldLimits  # noqa: F401 (NEAR_GUARD: as before)
 from gel_errors import ParameterError, require_finite
-from gels.mesh import FACE_NODES, surface_triangles
+from gels.mesh import surface_triangles
 from gels.simulation import Callback, Simulation, steps_of
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
@@ -80,7 +83,7 @@ class GelSlot:
         self.direct = np.zeros(mesh.n_elements)
 
 
-class World(WorldLimits, WorldChecks):
+class World(WorldExchange, WorldLimits, WorldChecks):
     """Gels on the floor of a box of solution.
 
     Parameters
@@ -225,84 +228,6 @@ class World(WorldLimits, WorldChecks):
                     "box", f"grid {tuple(size.tolist())} (shape {self.grid.shape}, h {h})",
                     f"a box holding gel {gi} (spans {lo.round(3).tolist()} to "
                     f"{hi.round(3).tolist()}) with a margin of {margin} on every side but the floor")
-
-    # -- occupancy and hand-over ----------------------------------------------------------
-    def update_occupancy(self, handover=True):
-        """Occupancy of the grid from the current surfaces, with the hand-over of u.
-
-        The labels change only at the cells the gels covered or uncovered
-        (:func:`chemotaxis.labels.relabel`), and so does the grid's mask
-        (:meth:`SolutionGrid.mark_cells`); the first call sets the whole mask.
-        """
-        grid = self.grid
-        nx, ny, nz = grid.shape
-        stacked = self._batch.node_positions
-        new_cells, new_start = cells_inside_surfaces(stacked, self._node_start,
-                                                     self._all_triangles, self._triangle_start,
-                                                     grid.h, nx, ny, nz)
-        old_cells = self._occupied_cells
-        if old_cells is None:
-            old_cells = np.concatenate([s.occupied for s in self.slots])
-            old_start = np.concatenate(
-                [[0], np.cumsum([s.occupied.size for s in self.slots])]).astype(np.int64)
-        else:
-            old_start = self._occupied_start
-        covered = np.empty(new_cells.size, dtype=np.bool_)
-        uncovered = np.empty(old_cells.size, dtype=np.bool_)
-        n_covered, n_uncovered = relabel(self.labels, old_cells, old_start, new_cells,
-                                         new_start, covered, uncovered)
-        changed = bool(n_covered.any() or n_uncovered.any())
-        if handover:
-            if changed:  # most steps move no surface across a cell centre
-                self._batch.handover(new_cells, new_start, covered, old_cells, old_start,
-                                     uncovered, grid.u.reshape(-1), grid.h, grid.shape,
-                                     self._cell_volume)
-                grid.mark_cells(new_cells[covered], old_cells[uncovered])
-        else:
-            grid.set_occupancy((self.labels >= 0).reshape(grid.shape))
-        self._occupied_cells, self._occupied_start = new_cells, new_start
-        self.work["occupancy_cells"] = new_cells.size + old_cells.size
-        for gi, s in enumerate(self.slots):
-            s.occupied = new_cells[new_start[gi]:new_start[gi + 1]]
-
-    # -- exchange ---------------------------------------------------------------------------
-    def exchange(self, spread=True, stencils=True):
-        """Every gel's probes and fluxes, then (unless ``spread`` is false) every gel's
-        spread to the grid, and the direct exchange between touching gels.  ``stencils``
-        false reuses the last call's probes (nodes and occupancy unchanged since)."""
-        t = _time.perf_counter()
-        grid = self.grid
-        u_flat = grid.u.reshape(-1)
-        batch = self._batch
-        # the direct exchange touches neither the grid nor the fluxes, so it may come after
-        if batch.exchange(self.labels, grid.h, grid.shape, u_flat, self.dt,
-                          1.0 / self._cell_volume, spread, stencils):
-            self._direct_exchange()
-        self.work["exchange_cells"] = batch.exchange_cells
-        self.timers["exchange"] += _time.perf_counter() - t
-
-    def _direct_exchange(self):
-        """Blocked faces whose probe lies in another gel exchange with its nearest element."""
-        for gi, s in enumerate(self.slots):
-            blocked = np.flatnonzero((s.status == STATUS_BLOCKED) & (s.probe_cell >= 0))
-            if not blocked.size:
-                continue
-            owners = self.labels[s.probe_cell[blocked]]
-            for face, other in zip(blocked, owners):
-                if other < 0 or other == gi:
-                    continue
-                a = self.gels[gi]
-                b = self.gels[other]
-                m, f = a.mesh.surface_faces[face]
-                face_centre = a.node_positions[a.mesh.element_nodes[m][FACE_NODES[f]]].mean(axis=0)
-                probe = 2.0 * face_centre - a.element_centroid[m]
-                mb = int(nearest_points(b.element_centroid, probe[None, :])[0])
-                g = direct_conductance(a.element_phi[m], b.element_phi[mb],
-                                       a.face_area_vectors[m, f], a.element_centroid[m],
-                                       b.element_centroid[mb])
-                q = g * (self.slots[other].ut[mb] - s.ut[m])
-                s.direct[m] += q
-                self.slots[other].direct[mb] -= q
 
     # -- stepping ------------------------------------------------------------------------------
     def _mechanics_state(self, kind="full"):
