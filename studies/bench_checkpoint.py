@@ -30,6 +30,29 @@ import numba
 PASS_METHODS = ("velocity", "forces_only")
 
 
+def _count_stages(world, counts):
+    """Count the RKC2 move's stages in ``counts["stages"]``: the symmetric stepper's move,
+    or, in a checkout from before the steppers (issue 31; :mod:`studies.bench_versus` runs
+    this file against an old checkout), the world's own ``_move_rkc``."""
+    if not hasattr(type(world), "stepper"):
+        inner_old = world._move_rkc
+
+        def move_old(h):
+            inner_old(h)
+            counts["stages"] += world.n_sub
+        world._move_rkc = move_old
+        return
+    stepper_move = getattr(world.stepper, "move", None)  # None: not the symmetric step
+    if stepper_move is None:
+        return
+    inner = stepper_move.advance
+
+    def move(w, h):
+        inner(w, h)
+        counts["stages"] += w.n_sub
+    stepper_move.advance = move
+
+
 def _counting(obj, name, counts, key):
     """Wrap ``obj.name`` so each call adds one to ``counts[key]``."""
     inner = getattr(obj, name)
@@ -60,14 +83,7 @@ def one_run(path, span, warmup, dt=None):
             _counting(world._batch, name, counts, name)
     if world.contact is not None:
         _counting(world.contact, "forces", counts, "contact")
-    stepper_move = getattr(world.stepper, "move", None)  # the symmetric step's RKC2 move
-    if stepper_move is not None:
-        inner_move = stepper_move.advance
-
-        def move(w, h):
-            inner_move(w, h)
-            counts["stages"] += w.n_sub
-        stepper_move.advance = move
+    _count_stages(world, counts)
     for key in world.timers:
         world.timers[key] = 0.0
     steps0 = world.step_count

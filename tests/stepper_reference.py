@@ -4,6 +4,9 @@ Made by the code before the steppers left the World (commit b2b5053), with
 
     PYTHONPATH=<checkout of b2b5053> python tests/stepper_reference.py --write
 
+(rewrite them only after a deliberate change of the bits: they pin the schemes as they
+were before the move; the writer checks that one and two threads agree).
+
 Each case is a short run of a scene with small gels on a coarse grid; the file holds the
 final node positions, U, W and grid u (as arrays) and the budget.  One more case pickles
 a world half-way (a checkpoint of the old format) and keeps the state its continuation
