@@ -32,9 +32,12 @@ FOLDERS = {
                       "diffusion",
     "solution_field/kernels": "the grid's numba kernels: stencil, rows, explicit step, exact "
                               "reaction",
-    "chemotaxis": "the multi-gel world (coupling, contact, occupancy) and every run's recorder "
-                  "and writer",
-    "experiments": "the command line, file safety (files), the old module names (MOVED)",
+    "chemotaxis": "the multi-gel world (state, parts, limits, checks), its stacked kernels, "
+                  "contact, occupancy, and every run's recorder and writer",
+    "chemotaxis/steppers": "the world's time steppers: symmetric (RKC2 move, IMEX chemistry), "
+                           "heun, euler",
+    "experiments": "the command line, screens, provenance, file safety (files), the old module "
+                   "names (MOVED)",
     "experiments/scenes": "the shipped scenes, their reading, keys, chemistry tables, world "
                           "builder, key docs",
     "experiments/runs": "one run, lone gel or world: checks, resume, stopping, progress, wall "
