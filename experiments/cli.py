@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from experiments.stopping import RunInterrupted
+from experiments.runs.stopping import RunInterrupted
 
 DESCRIPTION = ("Simulate BZ gels in solution (gel lattice spring model): run scenes and "
                "ensembles, analyse the results.")
@@ -30,7 +30,7 @@ def _expected_error(err) -> bool:
 
 
 def _cmd_run(args) -> int:
-    from experiments.run import run_scene
+    from experiments.runs.run import run_scene
 
     label = args.scene or "default"
     print(f"chemotaxis run: scene {label!r}, seed {args.seed}")
@@ -79,7 +79,7 @@ def _cmd_movie(args) -> int:
 
 def _cmd_ensemble(args) -> int:
     """Run, resume or extend an ensemble; exit 0 when every seed is done, 1 when some failed."""
-    from experiments.ensemble import run_ensemble
+    from experiments.ensembles.runner import run_ensemble
 
     scene, seeds, out, overrides = _ensemble_target(args)
     workers = _workers(args.workers)
@@ -176,7 +176,7 @@ def _max_resumes(text):
 
 
 def _default_max_resumes() -> int:
-    from experiments.ensemble import MAX_RESUMES
+    from experiments.ensembles.runner import MAX_RESUMES
     return MAX_RESUMES
 
 
@@ -184,7 +184,7 @@ def _ensemble_target(args):
     """``(scene, seeds, out folder, overrides)``: as given, or, when the scene argument is
     an ensemble folder, that folder's (``--seeds`` and ``--set`` may still narrow or
     repeat them; they are compared with the folder's as on any resume)."""
-    from experiments.ensemble_folder import MANIFEST_NAME, parse_seeds, read_manifest
+    from experiments.ensembles.folder import MANIFEST_NAME, parse_seeds, read_manifest
 
     from gel_errors import ParameterError
 

@@ -46,8 +46,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from chemotaxis.output import atomic_target
-from experiments.ensemble_folder import now, parse_seeds, read_manifest
-from experiments.folder_lock import folder_lock
+from experiments.ensembles.folder import now, parse_seeds, read_manifest
+from experiments.files import folder_lock
 from gel_errors import ParameterError, require_finite
 
 SPEC_NAME = "screen.json"
@@ -217,7 +217,7 @@ def check_points(screen: Screen) -> None:
     """Build every point's scene once (seed 0), so a bad override of any point is refused
     before the first one runs; the error names the point."""
     from experiments.scenes import load_scene
-    from experiments.world_scene import build_world, is_world_scene
+    from experiments.scenes.world import build_world, is_world_scene
 
     for i, point in enumerate(screen.points):
         try:
@@ -303,7 +303,7 @@ def run_screen(path, out_dir, *, t_end=None, workers=None, scheduler=None,
     point as it starts.  Bad input raises :class:`~gel_errors.ParameterError` before
     anything runs; failed replicas do not raise (see :attr:`ScreenResult.failed`).
     """
-    from experiments.ensemble import MAX_RESUMES, run_ensemble
+    from experiments.ensembles.runner import MAX_RESUMES, run_ensemble
 
     screen = read_screen(path)
     out_dir = Path(out_dir)

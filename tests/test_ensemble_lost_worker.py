@@ -21,8 +21,8 @@ import xarray as xr
 from ensemble_faults import DieWhileWriting
 from experiments import provenance
 from experiments.cli import main
-from experiments.ensemble import LOST_WORKER_ERRORS, read_manifest, run_ensemble
-from experiments.replica_status import read_statuses
+from experiments.ensembles.runner import LOST_WORKER_ERRORS, read_manifest, run_ensemble
+from experiments.ensembles.status import read_statuses
 from gel_errors import ParameterError
 
 SCENE = "gel-in-solution"

@@ -14,7 +14,7 @@ import pytest
 import xarray as xr
 
 from experiments.cli import main
-from experiments.ensemble import read_manifest
+from experiments.ensembles.runner import read_manifest
 from experiments.screen import read_screen, run_screen
 from gel_errors import ParameterError
 

@@ -20,8 +20,8 @@ import traceback
 from pathlib import Path
 
 from experiments import provenance
-from experiments.ensemble_folder import now
-from experiments.replica_status import StatusWriter, status_path
+from experiments.ensembles.folder import now
+from experiments.ensembles.status import StatusWriter, status_path
 from gel_errors import StabilityError
 
 
@@ -54,10 +54,10 @@ def run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
     align_numba_environment()
     if numba.get_num_threads() != 1:
         numba.set_num_threads(1)
-    from experiments.run import run_scene
+    from experiments.runs.run import run_scene
 
     from chemotaxis.checkpoint import final_state_path
-    from experiments.run import resume_source
+    from experiments.runs.run import resume_source
 
     out = Path(out)
     source = resume_source(out)  # a checkpoint of a stopped attempt, else a final state

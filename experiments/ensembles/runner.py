@@ -54,14 +54,14 @@ from pathlib import Path
 import numpy as np
 
 from experiments import ensemble_cluster, provenance
-from experiments.ensemble_folder import (MANIFEST_NAME, MANIFEST_VERSION, STATES,
+from experiments.ensembles.folder import (MANIFEST_NAME, MANIFEST_VERSION, STATES,
                                          check_same_ensemble, finished_seeds, manifest_path,
                                          now, open_ensemble, parse_seeds, read_manifest,
                                          replica_file_name, seed_entry, write_manifest)
-from experiments.ensemble_progress import ProgressLine, tally_line
-from experiments.ensemble_replica import align_numba_environment, run_replica
-from experiments.folder_lock import folder_lock
-from experiments.replica_status import clear_statuses, read_statuses, remove_status, status_path
+from experiments.ensembles.progress import ProgressLine, tally_line
+from experiments.ensembles.replica import align_numba_environment, run_replica
+from experiments.files import folder_lock
+from experiments.ensembles.status import clear_statuses, read_statuses, remove_status, status_path
 from gel_errors import ParameterError, require_finite
 
 __all__ = ["EnsembleResult", "MANIFEST_NAME", "STATES", "align_numba_environment",
@@ -193,10 +193,10 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
     Bad arguments raise :class:`~gel_errors.ParameterError`; a failing replica does not
     raise (it is recorded as failed).
     """
-    from experiments.output_path import check_writable_folder
-    from experiments.run_checks import check_run_times
+    from experiments.files import check_writable_folder
+    from experiments.runs.checks import check_run_times
     from experiments.scenes import load_scene
-    from experiments.world_scene import is_world_scene
+    from experiments.scenes.world import is_world_scene
 
     seed_list = parse_seeds(seeds)
     if workers is not None:
@@ -267,7 +267,7 @@ def _lost_or_failed(base: dict, err: Exception, last: dict | None, resumes: int,
 def _plan(manifest, seed_list, out_dir, end, old_end, retry_failed):
     """``(to run, skipped, to extend)``: new, left running or lost seeds run, done ones are
     skipped or (ending before ``end``) extended, failed ones run only when retried."""
-    from experiments.ensemble_extension import TOLERANCE, replica_end
+    from experiments.ensembles.extension import TOLERANCE, replica_end
 
     to_run, skipped, extended = [], [], []
     for s in seed_list:
