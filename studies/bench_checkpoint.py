@@ -153,6 +153,8 @@ def ceiling_line(path):
         return
     from chemotaxis.checkpoint import load_checkpoint
     world, _, _ = load_checkpoint(path)
+    if not hasattr(world._batch, "forces_only"):  # code from before the one-pass kernels
+        return
     world._mechanics_state()
     for full, kind in ((False, "force-only"), (True, "full")):
         rate, best = pass_rate(world, full)
