@@ -27,7 +27,7 @@ import time
 import numba
 
 #: GelBatch methods that run one mechanics pass over every gel (those the code has)
-PASS_METHODS = ("velocity", "forces_only")
+PASS_METHODS = ("velocity", "forces_only", "pressure_only")
 
 
 def _count_stages(world, counts):
