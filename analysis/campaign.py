@@ -4,7 +4,7 @@
 Per seed (:func:`seed_results`): the class at the end and at ``lag`` (:data:`SETTLE_LAG` =
 1000 T0) before the end; the replica is **settled** when both are the same.
 
-Per ensemble (:func:`ensemble_summary`, :func:`summary_text`):
+Per ensemble (:func:`group_counts`, :func:`summary_text`):
 
 * counts of pinwheel, still and other (``assembled_unsteady`` + ``not_assembled``) with
   Wilson score intervals at 95 % (:func:`analysis.statistics.wilson_interval`, i.e.

@@ -5,7 +5,7 @@ For each ensemble folder (its manifest and one netCDF per replica, compacted or 
 * one row per seed: the rule's class (:mod:`analysis.assembly`) at the end and
   ``--lag`` (1000 T0) before it, settled or not, the figures behind the class, and beside
   them the old rules: the ring state of the last 2000 T0 (:func:`analysis.ring_timeline.ring_state`:
-  P touching in >= 10 % of the records and turning at |omega| > 1e-4 rad/T0, S touching
+  P touching in >= 10 % of the records and turning at ``|omega| > 1e-4`` rad/T0, S touching
   and still, r turning apart, . neither), the screen's closed assembly (every pair below
   0.5 L0 in half the records of the last 1000 T0, :func:`studies.screen_table.closed_assembly`)
   and the end-of-run classifier (:func:`analysis.outcomes.classify`); and the clusters of

@@ -5,22 +5,13 @@ Counts (by hand from :mod:`chemotaxis.batch_mechanics` and the pieces of
 :mod:`gels.mechanics`; one add, subtract, multiply or divide is one flop, ``log1p`` and
 ``sqrt`` count as one each), per element:
 
-==============================  =========  ==========
-part                            force-only  full
-==============================  =========  ==========
-faces: 2 diagonals (6), cross     6 x 39     6 x 39
-product and halving (12), face
-centre minus r_0 (15), dot (6)
-volume / 3                        1          1
-phi, pressure with pi (R 4)       16         16
-centroid                          -          27
-eight corner Jacobians            -          8 x 23
-corner shares: 4 partners (24),   8 x 42     8 x 42
-3 faces (9), k F1 + q F2 (6 + 3)
-scatter into node sums (F, phi)   8 x 4      8 x 4
-node loop (mobility, M F; 1.42    1.42 x 11  1.42 x 11
-nodes per element)
-==============================  =========  ==========
+* faces: two diagonals (6), cross product and halving (12), face centre minus r_0 (15),
+  dot (6): 6 x 39, both passes;
+* volume / 3: 1; phi and the pressure with pi (R 4): 16; both passes;
+* centroid: 27, and the eight corner Jacobians: 8 x 23, the full pass only;
+* corner shares: four partners (24), three faces (9), k F1 + q F2 (9): 8 x 42, both;
+* scatter into the node sums (force and phi): 8 x 4, both;
+* node loop (mobility, M F) per node, 1.42 nodes per element: 1.42 x 11, both.
 
 Bytes per element that must come from beyond the core's registers, with each node's data
 reused from cache by its eight elements (1.42 nodes per element in an 8^3 gel): reads of
