@@ -10,6 +10,8 @@ from __future__ import annotations
 from numba import njit, prange
 
 from chemotaxis.exchange import STATUS_BLOCKED, probe_stencils, solution_fluxes, spread_to_grid
+from chemotaxis.occupancy import nearest_element
+from gels.mesh import FACE_NODES
 
 
 @njit(cache=True, parallel=True)
@@ -58,3 +60,53 @@ def batch_exchange(face_start, element_start, U, element_volume, node_positions,
     if spread:  # serial: faces of different gels may share cells
         spread_to_grid(cells, weights, status, flux, dt, inv_cell_volume, u_flat)
     return n_direct
+
+
+@njit(cache=True)
+def batch_direct_exchange(face_start, element_start, surface_faces, status, probe_cell, labels,
+                          node_positions, element_nodes, element_centroid, element_phi,
+                          face_area_vectors, ut, direct):
+    """The direct exchange between touching gels, for every gel, in gel and face order: a
+    blocked face of gel g whose probe (the mirror of its element's centre in the face) lies
+    in a cell of another gel exchanges ``q = G (ut_b - ut_a)`` with that gel's element
+    nearest to the probe, ``G`` the interior-rule conductance of
+    :func:`chemotaxis.exchange.direct_conductance` (0 when the face looks away), added to
+    ``direct`` of one and taken from the other (docs/model.md, "Exchange between gels and
+    solution").  Stacked arrays in one numbering; serial, so the order of the sums is
+    fixed.  The plain reference is :meth:`chemotaxis.world.World._direct_exchange`'s loop
+    (tested equal to round-off)."""
+    fn = FACE_NODES
+    for g in range(face_start.shape[0] - 1):
+        for s in range(face_start[g], face_start[g + 1]):
+            if status[s] != STATUS_BLOCKED or probe_cell[s] < 0:
+                continue
+            other = labels[probe_cell[s]]
+            if other < 0 or other == g:
+                continue
+            m = surface_faces[s, 0]
+            f = surface_faces[s, 1]
+            px = 0.0
+            py = 0.0
+            pz = 0.0
+            for j in range(4):
+                n = element_nodes[m, fn[f, j]]
+                px += node_positions[n, 0]
+                py += node_positions[n, 1]
+                pz += node_positions[n, 2]
+            px = 2.0 * (px / 4.0) - element_centroid[m, 0]
+            py = 2.0 * (py / 4.0) - element_centroid[m, 1]
+            pz = 2.0 * (pz / 4.0) - element_centroid[m, 2]
+            mb = nearest_element(element_centroid, element_start[other],
+                                 element_start[other + 1], px, py, pz)
+            dx = element_centroid[mb, 0] - element_centroid[m, 0]
+            dy = element_centroid[mb, 1] - element_centroid[m, 1]
+            dz = element_centroid[mb, 2] - element_centroid[m, 2]
+            ad = (face_area_vectors[m, f, 0] * dx + face_area_vectors[m, f, 1] * dy
+                  + face_area_vectors[m, f, 2] * dz)
+            cond = (1.0 - 0.5 * (element_phi[m] + element_phi[mb])) * ad / (dx * dx + dy * dy
+                                                                             + dz * dz)
+            if cond <= 0.0:
+                continue
+            q = cond * (ut[mb] - ut[m])
+            direct[m] += q
+            direct[mb] -= q

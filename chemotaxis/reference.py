@@ -167,3 +167,32 @@ def handover_reference(U, element_volume, element_phi, element_centroid, covered
         amount = np.maximum(np.minimum(ut * cv, 0.5 * U[elem] / counts), 0.0)
         np.subtract.at(U, elem, amount)
         u_flat[uncovered] = amount / cv
+
+
+def direct_exchange_reference(world, direct):
+    """The direct exchange between touching gels in numpy, gel by gel and face by face:
+    the oracle of :func:`chemotaxis.batch_exchange.batch_direct_exchange`.  Adds into
+    ``direct`` (the stacked per-element source) from the world's last exchange (its
+    statuses, probe cells, labels, ``ut`` and geometry)."""
+    from chemotaxis.exchange import STATUS_BLOCKED
+    from gels.mesh import FACE_NODES
+    b = world._batch
+    es, fs = b.element_start, b.face_start
+    for gi, g in enumerate(world.gels):
+        status = b.status[fs[gi]:fs[gi + 1]]
+        probe = b.probe_cell[fs[gi]:fs[gi + 1]]
+        for face in np.flatnonzero((status == STATUS_BLOCKED) & (probe >= 0)):
+            other = int(world.labels[probe[face]])
+            if other < 0 or other == gi:
+                continue
+            m, f = g.mesh.surface_faces[face]
+            centre = g.node_positions[g.mesh.element_nodes[m][FACE_NODES[f]]].mean(axis=0)
+            point = 2.0 * centre - g.element_centroid[m]
+            centres = world.gels[other].element_centroid
+            mb = int(np.argmin(((centres - point) ** 2).sum(axis=1)))
+            d = centres[mb] - g.element_centroid[m]
+            phi = 0.5 * (g.element_phi[m] + world.gels[other].element_phi[mb])
+            cond = max((1.0 - phi) * float(g.face_area_vectors[m, f] @ d) / float(d @ d), 0.0)
+            q = cond * (b.ut[es[other] + mb] - b.ut[es[gi] + m])
+            direct[es[gi] + m] += q
+            direct[es[other] + mb] -= q

@@ -16,10 +16,9 @@ import time as _time
 
 import numpy as np
 
-from chemotaxis.exchange import STATUS_BLOCKED, direct_conductance
+from chemotaxis.batch_exchange import batch_direct_exchange
 from chemotaxis.labels import relabel
-from chemotaxis.occupancy import cells_inside_surfaces, nearest_points
-from gels.mesh import FACE_NODES
+from chemotaxis.occupancy import cells_inside_surfaces
 
 
 class WorldExchange:
@@ -80,24 +79,11 @@ class WorldExchange:
         self.timers["exchange"] += _time.perf_counter() - t
 
     def _direct_exchange(self):
-        """Blocked faces whose probe lies in another gel exchange with its nearest element."""
-        for gi, s in enumerate(self.slots):
-            blocked = np.flatnonzero((s.status == STATUS_BLOCKED) & (s.probe_cell >= 0))
-            if not blocked.size:
-                continue
-            owners = self.labels[s.probe_cell[blocked]]
-            for face, other in zip(blocked, owners):
-                if other < 0 or other == gi:
-                    continue
-                a = self.gels[gi]
-                b = self.gels[other]
-                m, f = a.mesh.surface_faces[face]
-                face_centre = a.node_positions[a.mesh.element_nodes[m][FACE_NODES[f]]].mean(axis=0)
-                probe = 2.0 * face_centre - a.element_centroid[m]
-                mb = int(nearest_points(b.element_centroid, probe[None, :])[0])
-                g = direct_conductance(a.element_phi[m], b.element_phi[mb],
-                                       a.face_area_vectors[m, f], a.element_centroid[m],
-                                       b.element_centroid[mb])
-                q = g * (self.slots[other].ut[mb] - s.ut[m])
-                s.direct[m] += q
-                self.slots[other].direct[mb] -= q
+        """Blocked faces whose probe lies in another gel exchange with its nearest element
+        (:func:`chemotaxis.batch_exchange.batch_direct_exchange`, one compiled pass; the
+        numpy reference is :func:`chemotaxis.reference.direct_exchange_reference`)."""
+        b = self._batch
+        batch_direct_exchange(b.face_start, b.element_start, b.surface_faces, b.status,
+                              b.probe_cell, self.labels, b.node_positions, b.element_nodes,
+                              b.element_centroid, b.element_phi, b.face_area_vectors, b.ut,
+                              b.direct)

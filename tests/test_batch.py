@@ -257,3 +257,26 @@ def test_batched_power_iteration_gives_each_gels_mechanical_rate():
         np.testing.assert_allclose(value, after_per_gel[key], rtol=1e-12, atol=1e-300,
                                    err_msg=key)
     _assert_bitwise(after_per_gel, before)
+
+
+def test_direct_exchange_kernel_is_the_numpy_loop_and_conserves():
+    """Two gels whose faces touch (0.3 apart): after an exchange, the compiled direct
+    exchange adds what the numpy loop adds, to round-off; some faces exchange; the amounts
+    moved sum to zero."""
+    from chemotaxis.batch_exchange import batch_direct_exchange
+    from chemotaxis.reference import direct_exchange_reference
+    world = _world()
+    world.run(0.2)
+    b = world._batch
+    rng = np.random.default_rng(5)
+    b.ut[:] = rng.uniform(0.0, 0.2, b.ut.shape)  # unequal concentrations on both sides
+    got = np.zeros_like(b.direct)
+    batch_direct_exchange(b.face_start, b.element_start, b.surface_faces, b.status,
+                          b.probe_cell, world.labels, b.node_positions, b.element_nodes,
+                          b.element_centroid, b.element_phi, b.face_area_vectors, b.ut, got)
+    expect = np.zeros_like(b.direct)
+    direct_exchange_reference(world, expect)
+    assert np.count_nonzero(expect) >= 4
+    scale = np.abs(expect).max()
+    assert np.abs(got - expect).max() <= 1e-12 * scale
+    assert abs(got.sum()) <= 1e-13 * np.abs(got).sum()
