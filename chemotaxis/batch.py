@@ -277,10 +277,9 @@ class GelBatch:
         def evaluate():
             self.forces_only(with_extra)
             return self.node_velocity
-        rates = mechanical_rates(self.node_positions, self.node_start,
-                                 [start_vector(g, seed) for g in self.gels], evaluate)
-        self.velocity(with_extra)
-        return rates
+        return mechanical_rates(self.node_positions, self.node_start,
+                                [start_vector(g, seed) for g in self.gels], evaluate,
+                                restore=lambda: self.velocity(with_extra))
 
     def move(self, h):
         """``r += h v`` for every gel (:meth:`gels.Gel.move_nodes`)."""

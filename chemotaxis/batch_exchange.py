@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from chemotaxis.exchange import STATUS_BLOCKED, probe_stencils, solution_fluxes, spread_to_grid
+from chemotaxis.exchange import (STATUS_BLOCKED, direct_conductance, probe_stencils,
+                                 solution_fluxes, spread_to_grid)
 from chemotaxis.occupancy import nearest_element
-from gels.mesh import FACE_NODES
+from gels.transport import face_probe_point
 
 
 @njit(cache=True, parallel=True)
@@ -69,13 +70,12 @@ def batch_direct_exchange(face_start, element_start, surface_faces, status, prob
     """The direct exchange between touching gels, for every gel, in gel and face order: a
     blocked face of gel g whose probe (the mirror of its element's centre in the face) lies
     in a cell of another gel exchanges ``q = G (ut_b - ut_a)`` with that gel's element
-    nearest to the probe, ``G`` the interior-rule conductance of
-    :func:`chemotaxis.exchange.direct_conductance` (0 when the face looks away), added to
-    ``direct`` of one and taken from the other (docs/model.md, "Exchange between gels and
-    solution").  Stacked arrays in one numbering; serial, so the order of the sums is
-    fixed.  The plain reference is :meth:`chemotaxis.world.World._direct_exchange`'s loop
-    (tested equal to round-off)."""
-    fn = FACE_NODES
+    nearest to the probe (:func:`gels.transport.face_probe_point`), ``G`` the interior-rule
+    conductance of :func:`chemotaxis.exchange.direct_conductance` (0 when the face looks
+    away), added to ``direct`` of one and taken from the other (docs/model.md, "Exchange
+    between gels and solution").  Stacked arrays in one numbering; serial, so the order of
+    the sums is fixed.  The numpy reference is
+    :func:`chemotaxis.reference.direct_exchange_reference` (tested equal to round-off)."""
     for g in range(face_start.shape[0] - 1):
         for s in range(face_start[g], face_start[g + 1]):
             if status[s] != STATUS_BLOCKED or probe_cell[s] < 0:
@@ -85,27 +85,17 @@ def batch_direct_exchange(face_start, element_start, surface_faces, status, prob
                 continue
             m = surface_faces[s, 0]
             f = surface_faces[s, 1]
-            px = 0.0
-            py = 0.0
-            pz = 0.0
-            for j in range(4):
-                n = element_nodes[m, fn[f, j]]
-                px += node_positions[n, 0]
-                py += node_positions[n, 1]
-                pz += node_positions[n, 2]
-            px = 2.0 * (px / 4.0) - element_centroid[m, 0]
-            py = 2.0 * (py / 4.0) - element_centroid[m, 1]
-            pz = 2.0 * (pz / 4.0) - element_centroid[m, 2]
+            px, py, pz = face_probe_point(node_positions, element_nodes, element_centroid, m,
+                                          f)
             mb = nearest_element(element_centroid, element_start[other],
                                  element_start[other + 1], px, py, pz)
-            dx = element_centroid[mb, 0] - element_centroid[m, 0]
-            dy = element_centroid[mb, 1] - element_centroid[m, 1]
-            dz = element_centroid[mb, 2] - element_centroid[m, 2]
-            ad = (face_area_vectors[m, f, 0] * dx + face_area_vectors[m, f, 1] * dy
-                  + face_area_vectors[m, f, 2] * dz)
-            cond = (1.0 - 0.5 * (element_phi[m] + element_phi[mb])) * ad / (dx * dx + dy * dy
-                                                                             + dz * dz)
-            if cond <= 0.0:
+            cond = direct_conductance(
+                element_phi[m], element_phi[mb], face_area_vectors[m, f, 0],
+                face_area_vectors[m, f, 1], face_area_vectors[m, f, 2],
+                element_centroid[mb, 0] - element_centroid[m, 0],
+                element_centroid[mb, 1] - element_centroid[m, 1],
+                element_centroid[mb, 2] - element_centroid[m, 2])
+            if cond == 0.0:
                 continue
             q = cond * (ut[mb] - ut[m])
             direct[m] += q

@@ -42,7 +42,7 @@ from numba import njit, prange
 
 from gels.constitutive import mobility
 from gels.mechanics import (corner_parts, corner_share, element_state, faces_and_volume,
-                            load_corners, min_corner_jacobian)
+                            load_corners, min_corner_jacobian, store_centroid)
 
 
 #: the kinds of pass (module docstring)
@@ -78,16 +78,7 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
         element_phi[m] = p
         element_pressure[m] = pres
         if full:
-            sx = 0.0
-            sy = 0.0
-            sz = 0.0
-            for l in range(8):
-                sx += c[l, 0]
-                sy += c[l, 1]
-                sz += c[l, 2]
-            element_centroid[m, 0] = sx / 8.0
-            element_centroid[m, 1] = sy / 8.0
-            element_centroid[m, 2] = sz / 8.0
+            store_centroid(c, element_centroid, m)
             element_min_jacobian[m] = min_corner_jacobian(c)
         q = 0.25 * pres
         for l in range(8):

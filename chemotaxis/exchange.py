@@ -134,8 +134,11 @@ def spread_to_grid(cells, weights, status, flux, dt, inv_cell_volume, u_flat):
             u_flat[cells[s, c]] -= weights[s, c] * amount
 
 
-def direct_conductance(phi_a, phi_b, area, x_a, x_b):
-    """Interior-rule conductance between two elements of different gels (0 if A . d <= 0)."""
-    d = x_b - x_a
-    g = (1.0 - 0.5 * (phi_a + phi_b)) * float(area @ d) / float(d @ d)
+@njit(cache=True, inline="always")
+def direct_conductance(phi_a, phi_b, ax, ay, az, dx, dy, dz):
+    """Interior-rule conductance between two elements of different gels,
+    ``(1 - (phi_a + phi_b)/2) (A . d) / |d|^2`` with A the face of a and d the vector from
+    a's centre to b's (0 if ``A . d <= 0``, a face that looks away)."""
+    g = (1.0 - 0.5 * (phi_a + phi_b)) * (ax * dx + ay * dy + az * dz) / (dx * dx + dy * dy
+                                                                      + dz * dz)
     return max(g, 0.0)

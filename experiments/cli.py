@@ -112,19 +112,24 @@ def _cmd_ensemble(args) -> int:
     return 1 if result.failed else 0
 
 
-def _workers(text):
-    """``--workers`` as an int >= 1 (None: not given)."""
+def _count(flag, text, least):
+    """An integer option ``>= least`` (None when not given)."""
     from gel_errors import ParameterError
 
     if text is None:
         return None
     try:
-        workers = int(text)
+        value = int(text)
     except ValueError:
-        raise ParameterError("--workers", text, "an integer >= 1") from None
-    if workers < 1:
-        raise ParameterError("--workers", text, "an integer >= 1")
-    return workers
+        raise ParameterError(flag, text, f"an integer >= {least}") from None
+    if value < least:
+        raise ParameterError(flag, text, f"an integer >= {least}")
+    return value
+
+
+def _workers(text):
+    """``--workers`` as an int >= 1 (None: not given)."""
+    return _count("--workers", text, 1)
 
 
 def _cmd_screen(args) -> int:
@@ -162,17 +167,7 @@ def _cmd_screen(args) -> int:
 
 def _max_resumes(text):
     """``--max-resumes`` as an int >= 0 (None: the runner's default)."""
-    from gel_errors import ParameterError
-
-    if text is None:
-        return _default_max_resumes()
-    try:
-        value = int(text)
-    except ValueError:
-        raise ParameterError("--max-resumes", text, "an integer >= 0") from None
-    if value < 0:
-        raise ParameterError("--max-resumes", text, "an integer >= 0")
-    return value
+    return _default_max_resumes() if text is None else _count("--max-resumes", text, 0)
 
 
 def _default_max_resumes() -> int:

@@ -60,7 +60,8 @@ def start_vector(gel, seed=0):
     return vec
 
 
-def mechanical_rates(positions, node_start, vectors, evaluate, iterations=60) -> list:
+def mechanical_rates(positions, node_start, vectors, evaluate, iterations=60,
+                     restore=None) -> list:
     """Estimates of ``lambda_max`` (1/time) of the Jacobian of ``r -> dr/dt`` for several
     gels at once, by power iteration in lockstep (docs/model.md, "Time-step limits").
 
@@ -71,7 +72,8 @@ def mechanical_rates(positions, node_start, vectors, evaluate, iterations=60) ->
     the unperturbed positions, one evaluation per iteration (a central difference costs two
     and gives the same estimate to 1e-6 of it, ``tests/test_batch_mechanics.py``); a gel whose iteration has stopped sits at its own
     positions and is ignored.  On return ``positions`` hold their values again and
-    ``evaluate()`` has been called on them (the caller's state is current).
+    ``restore()`` (default ``evaluate``) has been called on them (the caller's state is
+    current).
     """
     pos0 = positions.copy()
     vecs = list(vectors)
@@ -101,7 +103,7 @@ def mechanical_rates(positions, node_start, vectors, evaluate, iterations=60) ->
                 vecs[i] = jv / norm
     finally:
         positions[...] = pos0
-        evaluate()
+        (restore or evaluate)()
     return rates
 
 

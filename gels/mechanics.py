@@ -117,6 +117,21 @@ def element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0):
 
 
 @njit(cache=True, inline="always")
+def store_centroid(c, element_centroid, m):
+    """The element centre, the mean of its eight corners ``c (8, 3)``, into row m."""
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for l in range(8):
+        sx += c[l, 0]
+        sy += c[l, 1]
+        sz += c[l, 2]
+    element_centroid[m, 0] = sx / 8.0
+    element_centroid[m, 1] = sy / 8.0
+    element_centroid[m, 2] = sz / 8.0
+
+
+@njit(cache=True, inline="always")
 def min_corner_jacobian(c):
     """The smallest of the eight corner Jacobians (triple product of the +x, +y, +z edges
     through each corner; NaN when any is NaN): the inversion check's number."""
@@ -194,16 +209,7 @@ def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi
     p, pres = element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0)
     element_phi[m] = p
     element_pressure[m] = pres
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    for l in range(8):
-        sx += c[l, 0]
-        sy += c[l, 1]
-        sz += c[l, 2]
-    element_centroid[m, 0] = sx / 8.0
-    element_centroid[m, 1] = sy / 8.0
-    element_centroid[m, 2] = sz / 8.0
+    store_centroid(c, element_centroid, m)
     element_min_jacobian[m] = min_corner_jacobian(c)
     q = 0.25 * pres
     for l in range(8):

@@ -139,6 +139,22 @@ def transport_update(ut, element_phi, element_centroid, face_area_vectors, face_
         amount[m] += dt * acc
 
 
+@njit(cache=True, inline="always")
+def face_probe_point(node_positions, element_nodes, element_centroid, m, f):
+    """The probe of surface face f of element m: the mirror image of the element centre
+    through the face centre, ``p = 2 c_f - x_m`` (``c_f`` the mean of the face's nodes)."""
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    for j in range(4):
+        n = element_nodes[m, _FACE_NODES[f, j]]
+        cx += node_positions[n, 0]
+        cy += node_positions[n, 1]
+        cz += node_positions[n, 2]
+    return (0.5 * cx - element_centroid[m, 0], 0.5 * cy - element_centroid[m, 1],
+            0.5 * cz - element_centroid[m, 2])
+
+
 @njit(cache=True)
 def surface_probe(node_positions, element_nodes, element_centroid, element_phi,
                   face_area_vectors, node_velocity, m, f):
@@ -154,19 +170,11 @@ def surface_probe(node_positions, element_nodes, element_centroid, element_phi,
     ax = face_area_vectors[m, f, 0]
     ay = face_area_vectors[m, f, 1]
     az = face_area_vectors[m, f, 2]
-    cx = 0.0
-    cy = 0.0
-    cz = 0.0
     w = 0.0
     for j in range(4):
         n = element_nodes[m, _FACE_NODES[f, j]]
-        cx += node_positions[n, 0]
-        cy += node_positions[n, 1]
-        cz += node_positions[n, 2]
         w += node_velocity[n, 0] * ax + node_velocity[n, 1] * ay + node_velocity[n, 2] * az
-    px = 0.5 * cx - element_centroid[m, 0]
-    py = 0.5 * cy - element_centroid[m, 1]
-    pz = 0.5 * cz - element_centroid[m, 2]
+    px, py, pz = face_probe_point(node_positions, element_nodes, element_centroid, m, f)
     dx = px - element_centroid[m, 0]
     dy = py - element_centroid[m, 1]
     dz = pz - element_centroid[m, 2]

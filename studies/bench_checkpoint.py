@@ -64,8 +64,9 @@ def _counting(obj, name, counts, key):
     setattr(obj, name, counted)
 
 
-def one_run(path, span, warmup, dt=None):
-    """One timed run from a fresh load of ``path``: a dict of figures."""
+def load_world(path, dt=None):
+    """The world of a checkpoint, at ``dt`` when given (its clock kept: the step count is
+    the checkpoint's time over the new dt)."""
     from chemotaxis.checkpoint import load_checkpoint
     world, _, _ = load_checkpoint(path)
     if dt is not None and dt != world.dt:
@@ -73,6 +74,12 @@ def one_run(path, span, warmup, dt=None):
         world.dt = float(dt)
         world.time = world.step_count * world.dt
         world.invalidate_state()
+    return world
+
+
+def one_run(path, span, warmup, dt=None):
+    """One timed run from a fresh load of ``path``: a dict of figures."""
+    world = load_world(path, dt)
     t_start = world.time + warmup
     world.run(t_start)
     counts = {name: 0 for name in PASS_METHODS}
@@ -169,14 +176,8 @@ def profile_kernels(path, span, dt=None):
     step (:func:`studies.profile_world.kernel_rows`)."""
     import cProfile
     import pstats
-    from chemotaxis.checkpoint import load_checkpoint
     from studies.profile_world import kernel_rows
-    world, _, _ = load_checkpoint(path)
-    if dt is not None and dt != world.dt:
-        world.step_count = int(round(world.time / dt))
-        world.dt = float(dt)
-        world.time = world.step_count * world.dt
-        world.invalidate_state()
+    world = load_world(path, dt)
     world.run(world.time + 1.0)
     steps0, t_end = world.step_count, world.time + span
     profile = cProfile.Profile()

@@ -5,10 +5,10 @@ Runs ``span`` T0 from a checkpoint at ``--dt`` (the checkpoint's step when not g
 recording gel 0's mean v and centroid every ``record_every`` T0, and saves them to
 ``--out`` (``.npz``).  With ``--reference FILE`` (an ``.npz`` of the same kind at a small
 dt) it prints the errors of :mod:`studies.work_precision`: the period of gel 0's mean v
-(mean interval between upward crossings after the first) and the largest distance
-between the two centroid paths, with the wall time and the load average.  Uses only
-:func:`chemotaxis.checkpoint.load_checkpoint` and :meth:`World.run`, so an older checkout
-runs the same file (``PYTHONPATH=/old python studies/precision_checkpoint.py ...``)::
+(:func:`studies.work_precision.period_of`) and the largest distance
+between the two centroid paths, with the wall time and the load average.  The world is
+loaded by :func:`studies.bench_checkpoint.load_world` and run by :meth:`World.run` only, so
+an older checkout runs the same file (``PYTHONPATH=/old python studies/precision_checkpoint.py ...``)::
 
     python -m studies.precision_checkpoint CKPT --dt 0.015625 --out ref.npz
     python -m studies.precision_checkpoint CKPT --dt 0.125 --out new.npz --reference ref.npz
@@ -23,27 +23,12 @@ import time
 import numba
 import numpy as np
 
-
-def upward_crossings(t, v):
-    """Times where ``v`` crosses its mean upwards, by linear interpolation."""
-    x = v - v.mean()
-    i = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
-    return t[i] - x[i] * (t[i + 1] - t[i]) / (x[i + 1] - x[i])
-
-
-def period(t, v):
-    cx = upward_crossings(t, v)
-    return float(np.diff(cx[1:]).mean())
+from studies.bench_checkpoint import load_world
+from studies.work_precision import period_of
 
 
 def run(path, span, dt=None, record_every=0.25):
-    from chemotaxis.checkpoint import load_checkpoint
-    world, _, _ = load_checkpoint(path)
-    if dt is not None and dt != world.dt:
-        world.step_count = int(round(world.time / dt))
-        world.dt = float(dt)
-        world.time = world.step_count * world.dt
-        world.invalidate_state()
+    world = load_world(path, dt)
     rows = []
 
     def rec(w):
@@ -61,7 +46,7 @@ def run(path, span, dt=None, record_every=0.25):
 def errors(run_, ref):
     n = min(len(run_["t"]), len(ref["t"]))
     assert np.allclose(run_["t"][:n], ref["t"][:n]), "records at different times"
-    p, p_ref = period(run_["t"][:n], run_["v"][:n]), period(ref["t"][:n], ref["v"][:n])
+    p, p_ref = period_of(run_["t"][:n], run_["v"][:n]), period_of(ref["t"][:n], ref["v"][:n])
     drift = np.linalg.norm(run_["centroid"][:n] - ref["centroid"][:n], axis=1).max()
     return abs(p - p_ref) / p_ref, float(drift), p_ref
 
