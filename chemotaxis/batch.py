@@ -18,7 +18,7 @@ power iterations of the mechanical limits in lockstep (:func:`gels.checks.mechan
 The topology is renumbered once into the stacks (element nodes, incidence, face
 neighbours, surface rows point into the stacked arrays).  Each batch kernel loops over
 the gels and, within a gel, calls the per-element (per-node, per-face) functions that
-the lone gel uses too (the pieces of :func:`gels.mechanics.element_one`,
+the lone gel uses too (the block formulas of :mod:`gels.element_block`,
 :func:`gels.transport.transport_one`,
 :func:`gels.bz_reaction.react_element`, :func:`chemotaxis.exchange.probe_stencils`,
 :func:`chemotaxis.exchange.solution_fluxes`), so every formula is written once.  The

@@ -31,8 +31,11 @@ Three kinds of pass, chosen by ``kind``:
   stored parts, summed as the full pass sums them, so the same bits as a full pass at
   these nodes, for a tenth of its work.
 
-Cost per element (counted in ``studies.bench_checkpoint``'s ceiling): a force-only pass
-reads 24 coordinates and W and writes 3 element numbers and 24 node sums.
+The elements go block by block (:mod:`gels.element_block`): their corners gathered once,
+each formula a unit-stride loop over the block, then each corner's share added into its
+node in element order.  Cost per element (counted in ``studies.bench_checkpoint``'s
+ceiling): a force-only pass reads 24 coordinates and W and writes 3 element numbers and
+24 node sums.
 """
 
 from __future__ import annotations
@@ -41,8 +44,10 @@ import numpy as np
 from numba import njit, prange
 
 from gels.constitutive import mobility
-from gels.mechanics import (corner_parts, corner_share, element_state, faces_and_volume,
-                            load_corners, min_corner_jacobian, store_centroid)
+from gels.element_block import BLOCK, corner_face_sum, corner_sums, faces_and_volume
+from gels.element_block import corner_f1 as block_corner_f1
+from gels.element_block import load_block, min_corner_jacobians, store_centroids
+from gels.mechanics import element_state
 
 
 #: the kinds of pass (module docstring)
@@ -56,9 +61,19 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
                   element_phi, element_pressure, element_min_jacobian, corner_f1,
                   corner_faces, node_force, node_phi, node_velocity):
     """One gel of :func:`batch_mechanics`: nodes ``n0:n1``, elements ``m0:m1`` (stacked
-    numbering), ``pi_c = W[m] pi_scale`` with power ``pi_power``."""
-    c = np.empty((8, 3))
-    scratch = np.empty((6, 3))
+    numbering), ``pi_c = W[m] pi_scale`` with power ``pi_power``; the elements block by
+    block (:mod:`gels.element_block`)."""
+    d = np.empty((8, 3, BLOCK))
+    origin = np.empty((3, BLOCK))
+    fa = np.empty((6, 3, BLOCK))
+    vol = np.empty(BLOCK)
+    s = np.empty((3, BLOCK))
+    q = np.empty(BLOCK)
+    share = np.empty((8, 3, BLOCK))
+    f1b = np.empty((8, 3, BLOCK))
+    gb = np.empty((8, 3, BLOCK))
+    worst = np.empty(BLOCK)
+    bad = np.empty(BLOCK)
     k = c0v0 / 12.0
     full = kind == FULL
     for n in range(n0, n1):
@@ -66,44 +81,69 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
         node_force[n, 1] = 0.0
         node_force[n, 2] = 0.0
         node_phi[n] = 0.0
-    for m in range(m0, m1):
+    for mb in range(m0, m1, BLOCK):
+        nb = min(BLOCK, m1 - mb)
         if kind == PRESSURE:
-            vol = element_volume[m]
+            for i in range(nb):
+                vol[i] = element_volume[mb + i]
         else:
-            load_corners(node_positions, element_nodes, m, c)
-            fa = face_area_vectors[m] if full else scratch
-            vol = faces_and_volume(c, fa)
-            element_volume[m] = vol
-        p, pres = element_state(vol, True, W[m] * pi_scale, pi_power, chi0, chi1, c0v0, phi0)
-        element_phi[m] = p
-        element_pressure[m] = pres
+            load_block(node_positions, element_nodes, mb, nb, d, origin)
+            faces_and_volume(d, fa, vol, nb)
+            corner_sums(d, s, nb)
+        for i in range(nb):
+            m = mb + i
+            p, pres = element_state(vol[i], True, W[m] * pi_scale, pi_power, chi0, chi1, c0v0,
+                                    phi0)
+            element_volume[m] = vol[i]
+            element_phi[m] = p
+            element_pressure[m] = pres
+            q[i] = 0.25 * pres
+        if kind == PRESSURE:  # the stored parts with the new pressure, into the nodes
+            for i in range(nb):
+                m = mb + i
+                p = element_phi[m]
+                for l in range(8):
+                    n = element_nodes[m, l]
+                    node_force[n, 0] += corner_f1[m, l, 0] + q[i] * corner_faces[m, l, 0]
+                    node_force[n, 1] += corner_f1[m, l, 1] + q[i] * corner_faces[m, l, 1]
+                    node_force[n, 2] += corner_f1[m, l, 2] + q[i] * corner_faces[m, l, 2]
+                    node_phi[n] += p
+            continue
         if full:
-            store_centroid(c, element_centroid, m)
-            element_min_jacobian[m] = min_corner_jacobian(c)
-        q = 0.25 * pres
-        for l in range(8):
-            if kind == PRESSURE:
-                fx = corner_f1[m, l, 0] + q * corner_faces[m, l, 0]
-                fy = corner_f1[m, l, 1] + q * corner_faces[m, l, 1]
-                fz = corner_f1[m, l, 2] + q * corner_faces[m, l, 2]
-            elif full:
-                f1x, f1y, f1z, gx, gy, gz = corner_parts(c, fa, l, k)
-                corner_f1[m, l, 0] = f1x
-                corner_f1[m, l, 1] = f1y
-                corner_f1[m, l, 2] = f1z
-                corner_faces[m, l, 0] = gx
-                corner_faces[m, l, 1] = gy
-                corner_faces[m, l, 2] = gz
-                fx = f1x + q * gx
-                fy = f1y + q * gy
-                fz = f1z + q * gz
-            else:
-                fx, fy, fz = corner_share(c, fa, l, k, q)
-            n = element_nodes[m, l]
-            node_force[n, 0] += fx
-            node_force[n, 1] += fy
-            node_force[n, 2] += fz
-            node_phi[n] += p
+            store_centroids(origin, s, nb, mb, element_centroid)
+            min_corner_jacobians(d, nb, worst, bad)
+            for l in range(8):
+                for a in range(3):
+                    for i in range(nb):
+                        f1 = block_corner_f1(d, s, l, a, i, k)
+                        g = corner_face_sum(fa, l, a, i)
+                        f1b[l, a, i] = f1
+                        gb[l, a, i] = g
+                        share[l, a, i] = f1 + q[i] * g
+            for i in range(nb):  # the stored parts, element by element
+                m = mb + i
+                element_min_jacobian[m] = worst[i]
+                for f in range(6):
+                    for a in range(3):
+                        face_area_vectors[m, f, a] = fa[f, a, i]
+                for l in range(8):
+                    for a in range(3):
+                        corner_f1[m, l, a] = f1b[l, a, i]
+                        corner_faces[m, l, a] = gb[l, a, i]
+        else:
+            for l in range(8):
+                for a in range(3):
+                    for i in range(nb):
+                        share[l, a, i] = (block_corner_f1(d, s, l, a, i, k)
+                                          + q[i] * corner_face_sum(fa, l, a, i))
+        for i in range(nb):  # into the nodes in element order (module docstring)
+            p = element_phi[mb + i]
+            for l in range(8):
+                n = element_nodes[mb + i, l]
+                node_force[n, 0] += share[l, 0, i]
+                node_force[n, 1] += share[l, 1, i]
+                node_force[n, 2] += share[l, 2, i]
+                node_phi[n] += p
     for n in range(n0, n1):
         fx = node_force[n, 0]
         fy = node_force[n, 1]

@@ -9,7 +9,9 @@ face by face: writing a bilinear face as ``c + a s + b t + e s t`` on
 ``[-1, 1]^2``, the flux of ``x`` through it integrates to ``4 c . (a x b)`` and
 ``A_f = 4 a x b``).  Subtracting a reference point ``r_ref`` (the element's first
 node) changes nothing because the face areas of a closed surface sum to zero,
-and it keeps round-off small far from the origin.  The element centre is the
+and it keeps round-off small far from the origin; the passes do all of an element's
+arithmetic relative to that node, on blocks of elements laid out for vector
+instructions (:mod:`gels.element_block`).  The element centre is the
 mean of its eight nodes; ``phi = phi0 Delta^3 / V``.  An element is inverted
 when any of its eight corner Jacobians (the triple product of the +x, +y, +z
 edges through a corner) is <= 0; each is 1 for the reference cube.
@@ -49,57 +51,13 @@ import numpy as np
 from numba import njit, prange
 
 from gels.constitutive import mobility, osmotic_pressure
-from gels.mesh import FACE_NODES, NODE_FACES, PARTNERS
+from gels.element_block import (BLOCK, corner_f1, corner_face_sum, corner_sums,
+                                faces_and_volume, load_block, min_corner_jacobians,
+                                store_centroids)
 
 ELEMENTS_PER_CHUNK = 64
 """Elements per parallel work item of :func:`element_forces` (results do not depend on it)."""
 
-_FACE_NODES = FACE_NODES
-_PARTNERS = PARTNERS
-_NODE_FACES = NODE_FACES
-
-
-@njit(cache=True, inline="always")
-def load_corners(node_positions, element_nodes, m, c):
-    """The eight corners of element m into the scratch ``c (8, 3)``."""
-    for l in range(8):
-        n = element_nodes[m, l]
-        c[l, 0] = node_positions[n, 0]
-        c[l, 1] = node_positions[n, 1]
-        c[l, 2] = node_positions[n, 2]
-
-
-@njit(cache=True, inline="always")
-def faces_and_volume(c, fa):
-    """The outward face area vectors ``A_f = (d1 x d2) / 2`` of the corners ``c`` into
-    ``fa (6, 3)`` and the volume ``V = (1/3) sum_f A_f . (c_f - r_0)`` (module docstring).
-
-    Equation: docs/model.md, "Gel geometry".
-    """
-    fn = _FACE_NODES
-    vol = 0.0
-    for f in range(6):
-        a0 = fn[f, 0]
-        a1 = fn[f, 1]
-        a2 = fn[f, 2]
-        a3 = fn[f, 3]
-        d1x = c[a2, 0] - c[a0, 0]
-        d1y = c[a2, 1] - c[a0, 1]
-        d1z = c[a2, 2] - c[a0, 2]
-        d2x = c[a3, 0] - c[a1, 0]
-        d2y = c[a3, 1] - c[a1, 1]
-        d2z = c[a3, 2] - c[a1, 2]
-        ax = 0.5 * (d1y * d2z - d1z * d2y)
-        ay = 0.5 * (d1z * d2x - d1x * d2z)
-        az = 0.5 * (d1x * d2y - d1y * d2x)
-        fa[f, 0] = ax
-        fa[f, 1] = ay
-        fa[f, 2] = az
-        fx = 0.25 * (c[a0, 0] + c[a1, 0] + c[a2, 0] + c[a3, 0]) - c[0, 0]
-        fy = 0.25 * (c[a0, 1] + c[a1, 1] + c[a2, 1] + c[a3, 1]) - c[0, 1]
-        fz = 0.25 * (c[a0, 2] + c[a1, 2] + c[a2, 2] + c[a3, 2]) - c[0, 2]
-        vol += ax * fx + ay * fy + az * fz
-    return vol / 3.0
 
 
 @njit(cache=True, inline="always")
@@ -116,129 +74,54 @@ def element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0):
     return p, pres
 
 
-@njit(cache=True, inline="always")
-def store_centroid(c, element_centroid, m):
-    """The element centre, the mean of its eight corners ``c (8, 3)``, into row m."""
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    for l in range(8):
-        sx += c[l, 0]
-        sy += c[l, 1]
-        sz += c[l, 2]
-    element_centroid[m, 0] = sx / 8.0
-    element_centroid[m, 1] = sy / 8.0
-    element_centroid[m, 2] = sz / 8.0
-
-
-@njit(cache=True, inline="always")
-def min_corner_jacobian(c):
-    """The smallest of the eight corner Jacobians (triple product of the +x, +y, +z edges
-    through each corner; NaN when any is NaN): the inversion check's number."""
-    worst = np.inf
-    for l in range(8):
-        a0 = l & 6
-        b0 = l & 5
-        c0 = l & 3
-        exx = c[a0 | 1, 0] - c[a0, 0]
-        exy = c[a0 | 1, 1] - c[a0, 1]
-        exz = c[a0 | 1, 2] - c[a0, 2]
-        eyx = c[b0 | 2, 0] - c[b0, 0]
-        eyy = c[b0 | 2, 1] - c[b0, 1]
-        eyz = c[b0 | 2, 2] - c[b0, 2]
-        ezx = c[c0 | 4, 0] - c[c0, 0]
-        ezy = c[c0 | 4, 1] - c[c0, 1]
-        ezz = c[c0 | 4, 2] - c[c0, 2]
-        det = (exx * (eyy * ezz - eyz * ezy) - exy * (eyx * ezz - eyz * ezx)
-               + exz * (eyx * ezy - eyy * ezx))
-        if det < worst or det != det:
-            worst = det
-    return worst
-
-
-@njit(cache=True, inline="always")
-def corner_parts(c, fa, l, k):
-    """The two parts of the force an element exerts on its corner l: the F1 share
-    ``k sum_p (r_p - r_l)`` over the four partners (``k = c0v0 / 12``) and the sum of the
-    three faces at l, which the pressure multiplies (``F2 share = P/4 face sum``).
-
-    Equation: docs/model.md, "Forces".
-    """
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    for j in range(4):
-        pp = _PARTNERS[l, j]
-        fx += c[pp, 0] - c[l, 0]
-        fy += c[pp, 1] - c[l, 1]
-        fz += c[pp, 2] - c[l, 2]
-    gx = 0.0
-    gy = 0.0
-    gz = 0.0
-    for j in range(3):
-        f = _NODE_FACES[l, j]
-        gx += fa[f, 0]
-        gy += fa[f, 1]
-        gz += fa[f, 2]
-    return k * fx, k * fy, k * fz, gx, gy, gz
-
-
-@njit(cache=True, inline="always")
-def corner_share(c, fa, l, k, q):
-    """The F1 + F2 that an element exerts on its corner l, ``F1 share + q face sum``
-    (:func:`corner_parts`, ``q = P / 4``)."""
-    f1x, f1y, f1z, gx, gy, gz = corner_parts(c, fa, l, k)
-    return f1x + q * gx, f1y + q * gy, f1z + q * gz
-
-
-@njit(cache=True, inline="always")
-def element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi0, chi1, c0v0,
-                phi0, k, face_area_vectors, element_volume, element_centroid, element_phi,
-                element_pressure, element_min_jacobian, node_contrib):
-    """Element m of :func:`element_range` (``c (8, 3)`` scratch for its corners,
-    ``pi_c`` its interaction coefficient when ``has_pi``, ``k = c0v0 / 12``): face areas,
-    volume, phi, pressure, centre, smallest corner Jacobian and the F1 + F2 share of each
-    corner, with the tables of :mod:`gels.mesh` in loops.
-
-    Equation: docs/model.md, "Gel geometry", "Pressure", "Forces".
-    """
-    load_corners(node_positions, element_nodes, m, c)
-    fa = face_area_vectors[m]
-    vol = faces_and_volume(c, fa)
-    element_volume[m] = vol
-    p, pres = element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0)
-    element_phi[m] = p
-    element_pressure[m] = pres
-    store_centroid(c, element_centroid, m)
-    element_min_jacobian[m] = min_corner_jacobian(c)
-    q = 0.25 * pres
-    for l in range(8):
-        fx, fy, fz = corner_share(c, fa, l, k, q)
-        node_contrib[m, l, 0] = fx
-        node_contrib[m, l, 1] = fy
-        node_contrib[m, l, 2] = fz
-
-
 @njit(cache=True)
 def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_power, chi0,
                   chi1, c0v0, phi0, face_area_vectors, element_volume, element_centroid,
                   element_phi, element_pressure, element_min_jacobian, node_contrib):
-    """:func:`element_one` for the elements ``m0 <= m < m1``; the interaction coefficient
-    of element m is ``pi_coeff[m] * pi_scale`` when ``pi_coeff`` is not empty.
+    """The elements ``m0 <= m < m1``, block by block (:mod:`gels.element_block`): face
+    areas, volume, phi, pressure, centre, smallest corner Jacobian and the F1 + F2 share
+    of each corner into ``node_contrib (ne, 8, 3)``.  The interaction coefficient of
+    element m is ``pi_coeff[m] * pi_scale`` when ``pi_coeff`` is not empty.
 
     A lone gel's element pass (:func:`element_forces`); the world's one-pass
     :func:`chemotaxis.batch_mechanics.batch_mechanics` calls the same pieces.
 
     Equation: docs/model.md, "Gel geometry", "Pressure" and "Forces".
     """
-    c = np.empty((8, 3))
+    d = np.empty((8, 3, BLOCK))
+    origin = np.empty((3, BLOCK))
+    fa = np.empty((6, 3, BLOCK))
+    vol = np.empty(BLOCK)
+    s = np.empty((3, BLOCK))
+    q = np.empty(BLOCK)
+    worst = np.empty(BLOCK)
+    bad = np.empty(BLOCK)
     has_pi = pi_coeff.shape[0] > 0
     k = c0v0 / 12.0
-    for m in range(m0, m1):
-        pi_c = pi_coeff[m] * pi_scale if has_pi else 0.0
-        element_one(node_positions, element_nodes, m, c, has_pi, pi_c, pi_power, chi0, chi1,
-                    c0v0, phi0, k, face_area_vectors, element_volume, element_centroid,
-                    element_phi, element_pressure, element_min_jacobian, node_contrib)
+    for mb in range(m0, m1, BLOCK):
+        nb = min(BLOCK, m1 - mb)
+        load_block(node_positions, element_nodes, mb, nb, d, origin)
+        faces_and_volume(d, fa, vol, nb)
+        corner_sums(d, s, nb)
+        store_centroids(origin, s, nb, mb, element_centroid)
+        min_corner_jacobians(d, nb, worst, bad)
+        for i in range(nb):
+            m = mb + i
+            pi_c = pi_coeff[m] * pi_scale if has_pi else 0.0
+            p, pres = element_state(vol[i], has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0)
+            element_volume[m] = vol[i]
+            element_phi[m] = p
+            element_pressure[m] = pres
+            element_min_jacobian[m] = worst[i]
+            for f in range(6):
+                for a in range(3):
+                    face_area_vectors[m, f, a] = fa[f, a, i]
+            q[i] = 0.25 * pres
+        for l in range(8):
+            for a in range(3):
+                for i in range(nb):
+                    node_contrib[mb + i, l, a] = (corner_f1(d, s, l, a, i, k)
+                                                  + q[i] * corner_face_sum(fa, l, a, i))
 
 
 @njit(cache=True, parallel=True)

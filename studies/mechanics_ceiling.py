@@ -1,15 +1,19 @@
 """The ceiling of the mechanics pass: its operations and bytes per element, and what a
 plain numba kernel of the same arithmetic intensity reaches on this machine.
 
-Counts (by hand from :mod:`chemotaxis.batch_mechanics` and the pieces of
-:mod:`gels.mechanics`; one add, subtract, multiply or divide is one flop, ``log1p`` and
-``sqrt`` count as one each), per element:
+Counts (by hand from :mod:`chemotaxis.batch_mechanics` and :mod:`gels.element_block`; one
+add, subtract, multiply or divide is one flop, ``log1p`` and ``sqrt`` count as one each),
+per element:
 
-* faces: two diagonals (6), cross product and halving (12), face centre minus r_0 (15),
-  dot (6): 6 x 39, both passes;
-* volume / 3: 1; phi and the pressure with pi (R 4): 16; both passes;
-* centroid: 27, and the eight corner Jacobians: 8 x 23, the full pass only;
-* corner shares: four partners (24), three faces (9), k F1 + q F2 (9): 8 x 42, both;
+* corners relative to the first node: 7 x 3, both passes;
+* faces: two diagonals (6), cross product and halving (12), face centre (12), dot (6):
+  6 x 36, both;
+* volume / 3: 1; phi and the pressure with pi (R 4): 16; both;
+* the sum of the eight corners: 18, both;
+* centroid: 6, and the eight corner Jacobians with their finiteness sum: 8 x 25, the full
+  pass only;
+* corner shares: F1 from the corner sum (3 x 6), three faces (6), k F1 + q F2 (6): 8 x 30,
+  both;
 * scatter into the node sums (force and phi): 8 x 4, both;
 * node loop (mobility, M F) per node, 1.42 nodes per element: 1.42 x 11, both.
 
@@ -36,8 +40,8 @@ from numba import njit
 
 NODES_PER_ELEMENT = 729 / 512  # an 8^3-element gel
 FLOPS = {
-    "force-only": 6 * 39 + 1 + 16 + 8 * 42 + 8 * 4 + NODES_PER_ELEMENT * 11,
-    "full": 6 * 39 + 1 + 16 + 27 + 8 * 23 + 8 * 42 + 8 * 4 + NODES_PER_ELEMENT * 11,
+    "force-only": 21 + 6 * 36 + 1 + 16 + 18 + 8 * 30 + 8 * 4 + NODES_PER_ELEMENT * 11,
+    "full": 21 + 6 * 36 + 1 + 16 + 18 + 6 + 8 * 25 + 8 * 30 + 8 * 4 + NODES_PER_ELEMENT * 11,
 }
 BYTES = {
     "force-only": 64 + 8 + NODES_PER_ELEMENT * (24 + 32) + 24 + NODES_PER_ELEMENT * (32 + 24),

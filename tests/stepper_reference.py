@@ -1,17 +1,21 @@
 """The stored runs of the time steppers' bit test (tests/test_stepper_bits.py).
 
-Made by the code before the steppers left the World (commit b2b5053), with
+First made by the code before the steppers left the World (commit b2b5053), which the
+steppers then reproduced bit for bit.  Rewritten once since, when the element pass began
+to work on blocks of elements in coordinates relative to each element's first node
+(:mod:`gels.element_block`, issue 30): that changed every node force at round-off
+(7e-15 L0 in the positions of these runs) and nothing else, so the cases were rerun by
+the new code and the b2b5053 checkpoint continued by it.  Rewrite with
 
-    PYTHONPATH=<checkout of b2b5053> python tests/stepper_reference.py --write
+    python tests/stepper_reference.py --write
 
-(rewrite them only after a deliberate change of the bits: they pin the schemes as they
-were before the move; the writer checks that one and two threads agree).
+only after a deliberate change of the bits; the writer checks that one and two threads
+agree, and keeps the old checkpoint (continuing it) unless ``--new-checkpoint`` is given.
 
 Each case is a short run of a scene with small gels on a coarse grid; the file holds the
-final node positions, U, W and grid u (as arrays) and the budget.  One more case pickles
-a world half-way (a checkpoint of the old format) and keeps the state its continuation
-reaches, so a resume of a checkpoint written before the move is tested against the old
-code's own continuation.
+final node positions, U, W and grid u (as arrays) and the budget.  One more case is a
+world pickled half-way by b2b5053 (a checkpoint of the old format) and the state its
+continuation reaches, so a resume of a checkpoint written before the move stays tested.
 """
 
 import hashlib
@@ -68,7 +72,7 @@ def run_case(name):
     return state_of(world)
 
 
-def write():
+def write(new_checkpoint=False, made_by="b2b5053"):
     import numba
     from chemotaxis.checkpoint import save_checkpoint
     arrays = {}
@@ -82,9 +86,13 @@ def write():
             arrays[f"{name}/{key}"] = value
         print(name, digest(states[0]))
     numba.set_num_threads(1)
-    world = build(*RESUME_SCENE)
-    world.run(RESUME_AT)
-    save_checkpoint(CHECKPOINT, world, None, {"made_by": "b2b5053"})
+    if new_checkpoint or not CHECKPOINT.exists():
+        world = build(*RESUME_SCENE)
+        world.run(RESUME_AT)
+        save_checkpoint(CHECKPOINT, world, None, {"made_by": made_by})
+    else:  # continue the stored one with this code
+        from chemotaxis.checkpoint import load_checkpoint
+        world = load_checkpoint(CHECKPOINT)[0]
     world.run(RESUME_END)
     for key, value in state_of(world).items():
         arrays[f"resume/{key}"] = value
@@ -93,4 +101,4 @@ def write():
 
 
 if __name__ == "__main__" and "--write" in sys.argv:
-    write()
+    write(new_checkpoint="--new-checkpoint" in sys.argv)

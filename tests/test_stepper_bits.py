@@ -1,9 +1,10 @@
-"""The time steppers give the bits of the code before they left the World.
+"""The time steppers give the stored bits, on one thread and on two.
 
-The stored runs (tests/stepper_reference.py, made by commit b2b5053, when the three
-couplings were methods of :class:`chemotaxis.world.World`) are reproduced bit for bit by
-each stepper, on one thread and on two, and a checkpoint that code wrote continues to
-the state its own continuation reached.
+The stored runs (tests/stepper_reference.py) were first made by commit b2b5053, when the
+three couplings were methods of :class:`chemotaxis.world.World`, and each stepper
+reproduced them bit for bit; they were rewritten once, when the element pass's
+arithmetic changed at round-off (issue 30, :mod:`gels.element_block`).  A checkpoint that
+b2b5053 wrote continues to the stored state.
 """
 
 import numba
