@@ -102,6 +102,16 @@ def triangle_boxes(pos, tris, out):
             out[t, 3 + ax] = max(x0, x1, x2)
 
 
+@njit(cache=True, inline="always")
+def box_distance_squared(px, py, pz, boxes, t):
+    """The squared distance from ``p`` to the box ``boxes[t]`` (lo, hi), 0 inside it: a
+    lower bound of the squared distance from ``p`` to anything in the box."""
+    ex = max(boxes[t, 0] - px, 0.0, px - boxes[t, 3])
+    ey = max(boxes[t, 1] - py, 0.0, py - boxes[t, 4])
+    ez = max(boxes[t, 2] - pz, 0.0, pz - boxes[t, 5])
+    return ex * ex + ey * ey + ez * ez
+
+
 @njit(cache=True)
 def ray_winding(points, pos_a, pos_b, tris_b, out):
     """Winding number of B's closed surface at the points of A by an upward ray.

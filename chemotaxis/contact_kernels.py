@@ -12,7 +12,8 @@ The broad phase compares gel bounding boxes grown by the cutoff; the narrow phas
 triangles of B whose grown box meets the points' box, bins those triangles into a
 uniform cell grid (every cell their grown box touches; cell size half of ``r_c`` + the
 largest triangle extent) and tests each point against the triangles of its own cell whose
-grown box holds it.  The cost is linear in the surface elements near the contact
+grown box holds it and whose own box is nearer than the closest triangle found so far
+(measured on the gathered 8^3 square: a call 145 -> 124 us, the same bits).  The cost is linear in the surface elements near the contact
 (measured: 4 gels of 10^3 nodes, 2 x 2 square 0.3 apart, 840 active pairs: 0.4 ms a call
 on one core; 8 gel widths apart: 20 us, the bounding boxes only).  Everything is serial: the
 scatter of reactions into triangle nodes runs in a fixed order, so results do not depend
@@ -26,10 +27,14 @@ import math
 import numpy as np
 from numba import njit
 
-from chemotaxis.contact_geometry import bounding_box, closest_point_triangle, triangle_boxes
+from chemotaxis.contact_geometry import (bounding_box, box_distance_squared,
+                                         closest_point_triangle, triangle_boxes)
 
 #: Cell size of the narrow-phase grid in units of (cutoff + largest triangle extent).
 CELL_FACTOR = 0.5
+#: a triangle is measured unless its box is farther than the best distance so far times
+#: sqrt(BOUND_SLACK): the result is that of measuring them all (the tie rule included)
+BOUND_SLACK = 1.0 + 1e-9
 
 
 @njit(cache=True)
@@ -230,6 +235,10 @@ def points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutof
                     or pz < tlo[r, 2] or pz > thi[r, 2]):
                 continue
             t = tsel[r]
+            # a triangle whose box is farther than the best so far cannot win: not measured
+            # (the slack keeps a tie, and round-off in the squares, on the measured side)
+            if box_distance_squared(px, py, pz, tri_box_b, t) > best_s * best_s * BOUND_SLACK:
+                continue
             s, nx, ny, nz, wa, wb, wc = _contact_with_triangle(px, py, pz, pos_b, tris_b[t, 0],
                                                                tris_b[t, 1], tris_b[t, 2])
             if s < best_s or (s == best_s and best_t >= 0 and t < best_t):
