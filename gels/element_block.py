@@ -45,12 +45,6 @@ _FACE_NODES = FACE_NODES
 _NODE_FACES = NODE_FACES
 
 
-def block_scratch():
-    """The work arrays of one block: ``(d, origin, faces, volume, sums)``."""
-    return (np.empty((8, 3, BLOCK)), np.empty((3, BLOCK)), np.empty((6, 3, BLOCK)),
-            np.empty(BLOCK), np.empty((3, BLOCK)))
-
-
 @njit(cache=True, inline="always")
 def load_block(node_positions, element_nodes, m0, nb, d, origin):
     """Corners of elements ``m0 .. m0 + nb - 1`` into ``d``, relative to each element's

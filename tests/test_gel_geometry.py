@@ -69,6 +69,20 @@ def test_corner_jacobian_kernel_matches_reference_and_detects_inversion(small_me
     assert out[0] <= 0
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_corner_jacobian_that_is_not_finite_reports_nan_for_its_elements_only(small_mesh, bad):
+    """The block pass takes the minimum as a select and flags what is not finite apart
+    (gels.element_block.min_corner_jacobians): a NaN or infinite node gives NaN, which
+    the inversion check stops, in exactly the elements that hold the node."""
+    pos = distorted_positions(small_mesh, 0.1, seed=3)
+    node = small_mesh.element_nodes[-1, 3]  # in the last, partial block of elements
+    pos[node, 1] = bad
+    out = _gel_at(pos, small_mesh).element_min_jacobian
+    holds = (small_mesh.element_nodes == node).any(axis=1)
+    assert np.isnan(out[holds]).all()
+    assert (out[~holds] > 0).all()
+
+
 def test_mesh_counts_and_incidence_of_a_box():
     mesh = box_mesh((4, 3, 5))
     assert mesh.n_nodes == 60 and mesh.n_elements == 3 * 2 * 4
