@@ -4,9 +4,11 @@ Three patterns, each with ``evaluate(centroids, t, out)`` filling one value per
 element: :class:`UniformLight`, :class:`MaskLight` (a photomask: a 2-D array of
 intensities over the x-y plane, nearest cell, zero outside) and
 :class:`MovingStripe` (a band of given width moving at a given speed along a
-direction in the x-y plane, optionally re-entering with a period).  A gel with
-no light has ``light = None`` and its reaction kernels take a length-0 array, so
-it carries no light cost.  Above about Phi = 3e-4 a BZ gel stops oscillating.
+direction in the x-y plane, optionally re-entering with a period).
+:class:`SwitchedLight` wraps any of them to switch it on at ``t_on`` and off at
+``t_off`` (zero intensity outside ``[t_on, t_off)``).  A gel with no light has
+``light = None`` and its reaction kernels take a length-0 array, so it carries no
+light cost.  Above about Phi = 3e-4 a BZ gel stops oscillating.
 """
 
 from __future__ import annotations
@@ -118,4 +120,47 @@ class MovingStripe:
         s = centroids[:, :2] @ self.unit
         lit = np.abs(s - self.centre(t)) <= 0.5 * self.width
         np.multiply(lit, self.intensity, out=out)
+        return out
+
+
+class SwitchedLight:
+    """A light pattern switched on at ``t_on`` and off at ``t_off`` (T0).
+
+    ``evaluate`` is the pattern's inside ``t_on <= t < t_off`` and zero outside, so
+    before ``t_on`` a lit gel's chemistry sees exactly the zeros of a dark one.  The
+    pattern keeps its own clock: a stripe switched on at ``t_on`` is where it would be
+    at ``t_on`` had it been on from 0.
+
+    Parameters
+    ----------
+    pattern : a light of this module (anything with ``evaluate(centroids, t, out)``)
+    t_on : float
+        The time the light goes on, >= 0 (0: on from the start).
+    t_off : float or None
+        The time it goes off, > t_on; None: never.
+
+    Raises
+    ------
+    ParameterError
+        ``t_on`` negative or not finite, ``t_off`` not after ``t_on``.
+    """
+
+    def __init__(self, pattern, t_on=0.0, t_off=None):
+        self.pattern = pattern
+        self.t_on = require_finite("t_on", t_on)
+        if self.t_on < 0.0:
+            raise ParameterError("t_on", t_on, "t_on >= 0 (T0)")
+        self.t_off = None if t_off is None else require_finite("t_off", t_off)
+        if self.t_off is not None and self.t_off <= self.t_on:
+            raise ParameterError("t_off", t_off, f"t_off > t_on = {self.t_on:g} (T0), or "
+                                 "leave it out (never off)")
+
+    def is_on(self, t) -> bool:
+        """True when the light shines at time ``t``: ``t_on <= t < t_off``."""
+        return t >= self.t_on and (self.t_off is None or t < self.t_off)
+
+    def evaluate(self, centroids, t, out):
+        if self.is_on(t):
+            return self.pattern.evaluate(centroids, t, out)
+        out.fill(0.0)
         return out

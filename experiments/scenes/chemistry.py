@@ -15,9 +15,9 @@ import inspect
 
 import numpy as np
 
-from experiments.scenes.keys import CHEMISTRY_TABLES, Surface
+from experiments.scenes.keys import CHEMISTRY_TABLES, LightSwitch, Surface
 from gel_errors import ParameterError
-from gel_errors.keys import dotted, given, read_table, refuse_unknown
+from gel_errors.keys import declared, dotted, given, read_table, refuse_unknown
 
 KINDS = tuple(CHEMISTRY_TABLES)
 
@@ -36,12 +36,22 @@ def argument_names(function) -> set:
     return {name for name in inspect.signature(function).parameters if name != "self"}
 
 
-def light_from_table(table, where="light"):
+def light_keys(table, where="light", keys=LightSwitch):
+    """The declared keys of a light table (``keys``: :class:`~experiments.scenes.keys.LightSwitch`,
+    or :class:`~experiments.scenes.keys.WorldLight` for a world's ``[light]``), read and
+    checked; the pattern's own keys are left to :func:`light_from_table`."""
+    return read_table(keys, {k: v for k, v in table.items() if k in declared(keys)}, where)
+
+
+def light_from_table(table, where="light", keys=LightSwitch):
     """A light pattern of :mod:`gels.light` from ``{kind = "uniform" | "mask" | "stripe",
     ...}`` (None: dark).  A mask is an array, a ``.npy`` or text file, or shapes
     (:meth:`gels.light.MaskLight.from_shapes`).  ``where`` is the table's dotted name in
-    the scene (``light`` in a world, ``chemistry.light`` in a lone gel)."""
-    from gels.light import MaskLight, MovingStripe, UniformLight
+    the scene (``light`` in a world, ``chemistry.light`` in a lone gel), ``keys`` the
+    declaration of its keys besides the pattern's (:func:`light_keys`).  With ``t_on > 0``
+    or a ``t_off`` the pattern is wrapped in :class:`gels.light.SwitchedLight`; without,
+    it is the bare pattern, as before the switch existed."""
+    from gels.light import MaskLight, MovingStripe, SwitchedLight, UniformLight
 
     if table is None:
         return None
@@ -53,15 +63,29 @@ def light_from_table(table, where="light"):
     if kind not in builders:
         raise ParameterError(f"{where}.kind", kind, f"one of {sorted(builders)}")
     shapes = kind == "mask" and "mask" not in table
-    refuse_unknown(table, argument_names(MaskLight.from_shapes if shapes else builders[kind]),
-                   where)
+    refuse_unknown(table, argument_names(MaskLight.from_shapes if shapes else builders[kind])
+                   | set(declared(keys)), where)
+    switch = light_keys(table, where, keys)
+    for name in declared(keys):
+        table.pop(name, None)
+    pattern = _pattern(builders[kind], table, where, shapes)
+    if switch.t_on == 0.0 and switch.t_off is None:
+        return pattern
+    with dotted(where, LightSwitch):
+        return SwitchedLight(pattern, switch.t_on, switch.t_off)
+
+
+def _pattern(builder, table, where, shapes):
+    """The pattern ``builder`` (a class of :mod:`gels.light`) from its keys in ``table``."""
+    from gels.light import MaskLight
+
     if shapes:
         try:
             return MaskLight.from_shapes(**table)
         except TypeError as err:
             raise ParameterError(where, table,
                                  f"the arguments of MaskLight.from_shapes: {err}") from None
-    if kind == "mask" and isinstance(table["mask"], str):
+    if builder is MaskLight and isinstance(table["mask"], str):
         path = table.pop("mask")
         try:
             arr = np.load(path) if path.endswith(".npy") else np.loadtxt(path)
@@ -70,10 +94,10 @@ def light_from_table(table, where="light"):
                                  "an existing .npy or text file of a 2-D array") from None
         return MaskLight(arr, **table)
     try:
-        return builders[kind](**table)
+        return builder(**table)
     except TypeError as err:
         raise ParameterError(where, table,
-                             f"the arguments of {builders[kind].__name__}: {err}") from None
+                             f"the arguments of {builder.__name__}: {err}") from None
 
 
 def surface_from_table(value, where="chemistry.surface"):

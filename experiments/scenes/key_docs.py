@@ -14,12 +14,12 @@ from __future__ import annotations
 from experiments.scenes.keys import TABLES
 from gel_errors.keys import declared, rows
 
-#: tables whose keys are the arguments of a class, described by a link to it instead
+#: tables whose other keys are the arguments of a class, described by a link to it
 BY_CLASS = {
-    "light": "`gels.light.UniformLight`, `gels.light.MaskLight` (or "
-             "`gels.light.MaskLight.from_shapes`) or `gels.light.MovingStripe`, chosen by "
-             "`kind` ('uniform', 'mask', 'stripe')",
-    "chemistry.light": "as `light`",
+    "light (world)": "`gels.light.UniformLight`, `gels.light.MaskLight` (or "
+                     "`gels.light.MaskLight.from_shapes`) or `gels.light.MovingStripe`, chosen "
+                     "by `kind` ('uniform', the default, 'mask', 'stripe')",
+    "chemistry.light": "as `light (world)`",
 }
 
 
@@ -43,6 +43,6 @@ def markdown_tables() -> str:
             for name, unit, allowed, meaning in rows(cls):
                 lines.append(f"| `{name}` | {unit} | {allowed} | {meaning} |")
         lines.append("")
-    for table, text in BY_CLASS.items():
-        lines += [f"## `{table}`", "", f"The arguments of {text}.", ""]
+        if table in BY_CLASS:
+            lines += [f"The other keys are the arguments of {BY_CLASS[table]}.", ""]
     return "\n".join(lines)

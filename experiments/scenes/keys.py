@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 from chemotaxis.contact import Contact
 from gel_errors import ParameterError
-from gel_errors.keys import above, anything, key, one_of, real
+from gel_errors.keys import above, anything, at_least, key, one_of, real
 from gels.bz import BZKeys
 from gels.bz_params import BZParams
 from gels.filaments import FilamentKeys
@@ -98,6 +98,16 @@ def interval(value):
     return real(value)
 
 
+def indices(value):
+    """A non-empty list of distinct integers >= 0 (their upper bound is the reader's: the
+    number of gels)."""
+    if (not isinstance(value, (list, tuple)) or not value
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value)
+            or len(set(value)) != len(value)):
+        raise ParameterError("", value, "a non-empty list of distinct gel indices >= 0")
+    return tuple(value)
+
+
 def _stretch_ok(x):
     return x == "equilibrium" or x > 0
 
@@ -142,7 +152,7 @@ class WorldScene(SceneTop):
     chemistry: dict = _table({"kind": "bz"}, "bz", "the chemistry of the gels")
     contact: dict = _table({}, "the defaults of [contact]",
                            "the contact between gels and with the walls")
-    light: dict | None = key(None, allowed="a table (see light)",
+    light: dict | None = key(None, allowed="a table (see light (world))",
                              meaning="the light over the world")
 
 
@@ -240,7 +250,8 @@ class BZTable(BZKeys):
     surface: object = key(None, allowed="'no_flux', 'bath' or {kind = 'bath', u_bath = U}",
                           default_text="'no_flux'", meaning="what the gel's surface sees "
                           "(`gels.surface`)")
-    light: dict | None = key(None, allowed="a table (see light)", meaning="light on the gel")
+    light: dict | None = key(None, allowed="a table (see chemistry.light)",
+                             meaning="light on the gel")
     reaction: bool = key(True, **_SWITCH, meaning="run the reaction")
     transport: bool = key(True, **_SWITCH, meaning="run the transport of u inside the gel")
     advection: bool = key(True, **_SWITCH, meaning="carry u with the solvent")
@@ -252,7 +263,8 @@ class SPTable(SPKeys):
 
     kind: str = key(kind=anything, test=lambda v: v == "sp", allowed="'sp'",
                     meaning="spirobenzopyran gel (`gels.sp.SPChemistry`)")
-    light: dict | None = key(None, allowed="a table (see light)", meaning="the light pattern")
+    light: dict | None = key(None, allowed="a table (see chemistry.light)",
+                             meaning="the light pattern")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -277,6 +289,32 @@ class Surface:
                     allowed="'bath' or 'no_flux'", meaning="the condition")
     u_bath: float = key(0.0, unit="1", allowed="u_bath >= 0 (checked by "
                         "gels.surface.BathSurface)", meaning="u of the bath")
+
+
+# -- light --------------------------------------------------------------------------------
+@dataclass(frozen=True, kw_only=True)
+class LightSwitch:
+    """The keys of every light table besides its pattern's own: when it shines
+    (:class:`gels.light.SwitchedLight`; the pattern's keys are the arguments of its class,
+    chosen by ``kind``)."""
+
+    t_on: float = key(0.0, unit="T0", kind=real, test=at_least(0.0), allowed="t_on >= 0",
+                      meaning="the time the light goes on (0: from the start)")
+    t_off: float | None = key(None, unit="T0", kind=real, allowed="t_off > t_on, or none "
+                              "(checked by gels.light.SwitchedLight)", default_text="never",
+                              meaning="the time the light goes off")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldLight(LightSwitch):
+    """A world's ``[light]``: :class:`LightSwitch` and the gels it reaches (the reader
+    checks the indices against the number of gels)."""
+
+    gels: tuple | None = key(None, unit="index", kind=indices,
+                             allowed="a non-empty list of distinct gel indices, "
+                             "0 <= i < the number of [[gels]]", default_text="every gel",
+                             meaning="the gels whose chemistry sees the light, wherever "
+                             "they move (the others stay dark)")
 
 
 # -- contact and run --------------------------------------------------------------------
@@ -370,6 +408,8 @@ TABLES = {
     "chemistry (passive)": PassiveTable,
     "chemistry.params": BZParams,
     "chemistry.surface": Surface,
+    "light (world)": WorldLight,
+    "chemistry.light": LightSwitch,
     "contact": ContactTable,
     "filaments": FilamentKeys,
     "run (lone gel)": LoneRun,

@@ -15,7 +15,9 @@ there before anything is built; unknown keys are refused)::
                      optional shape / stretch overriding [gel]
     [contact]        cutoff, stiffness, adhesion_depth, adhesion_range
                      (chemotaxis.contact.Contact)
-    [light]          kind = "uniform" | "mask" | "stripe", ... (gels.light)
+    [light]          kind = "uniform" | "mask" | "stripe", ... (gels.light), t_on, t_off
+                     (T0: gels.light.SwitchedLight), gels = [i, ...] (the lit gels;
+                     default every gel)
     [run]            dt, coupling = "symmetric" | "heun" | "euler" (chemotaxis.world.World), t_end,
                      record_every, snapshot_every, mechanics_substeps,
                      check_every, limit_every, frame_every (T0, optional: movie frames,
@@ -33,9 +35,10 @@ import os
 
 import numpy as np
 
-from experiments.scenes.chemistry import bz_params as read_bz_params, gel_params, light_from_table
+from experiments.scenes.chemistry import (bz_params as read_bz_params, gel_params,
+                                          light_from_table, light_keys)
 from experiments.scenes.keys import (START_KINDS, Box, ContactTable, GelEntry,  # noqa: F401
-                                    WorldChemistry, WorldGel, WorldRun, WorldScene)
+                                    WorldChemistry, WorldGel, WorldLight, WorldRun, WorldScene)
 from gels import Gel, box_mesh
 from gels.bz import BZChemistry
 from gels.equilibrium import equilibrium_stretch
@@ -122,7 +125,8 @@ def build_world(scene: dict, seed=0):
 
     params = gel_params(defaults.params, "gel.params")
     bz_params = read_bz_params(chem.params, "chemistry.params")
-    light = light_from_table(top.light)
+    light = light_from_table(top.light, "light", WorldLight)
+    lit = lit_gels(top.light, len(entries))
     children = np.random.SeedSequence(seed).spawn(len(entries))
     gels = []
     for gi, entry in enumerate(entries):
@@ -135,7 +139,8 @@ def build_world(scene: dict, seed=0):
         u0, v0 = chem.u0, chem.v0
         if chem.start == "random_phase":
             u0, v0 = random_phase_state(params.phi0 / stretch ** 3, bz_params, children[gi])
-        chemistry = BZChemistry(bz_params, integrator=chem.integrator, light=light,
+        chemistry = BZChemistry(bz_params, integrator=chem.integrator,
+                                light=light if gi in lit else None,
                                 noise=chem.noise, u0=u0, v0=v0, seed=children[gi])
         mesh = box_mesh(gshape)
         gel = Gel(mesh, params, chemistry, stretch=stretch)
@@ -160,6 +165,20 @@ def build_world(scene: dict, seed=0):
     if contact is not None:
         check_apart(world, top.gels)
     return world, dict(top.run)
+
+
+def lit_gels(table, n_gels: int) -> set:
+    """The indices of the gels a world's ``[light]`` reaches: its ``gels`` (checked
+    against ``n_gels``), or every gel; none without a light."""
+    if table is None:
+        return set()
+    chosen = light_keys(table, "light", WorldLight).gels
+    if chosen is None:
+        return set(range(n_gels))
+    if max(chosen) >= n_gels:
+        raise ParameterError("light.gels", list(chosen), "a non-empty list of distinct gel "
+                             f"indices 0 <= i <= {n_gels - 1} (the {n_gels} [[gels]])")
+    return set(chosen)
 
 
 def _entry(entry, gi: int) -> GelEntry:
