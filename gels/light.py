@@ -5,8 +5,8 @@ element: :class:`UniformLight`, :class:`MaskLight` (a photomask: a 2-D array of
 intensities over the x-y plane, nearest cell, zero outside) and
 :class:`MovingStripe` (a band of given width moving at a given speed along a
 direction in the x-y plane, optionally re-entering with a period).
-:class:`SwitchedLight` wraps any of them to switch it on at ``t_on`` and off at
-``t_off`` (zero intensity outside ``[t_on, t_off)``).  A gel with no light has
+:class:`SwitchedLight` wraps any of them to switch it on after ``t_on`` and off
+after ``t_off`` (zero intensity outside ``t_on < t <= t_off``).  A gel with no light has
 ``light = None`` and its reaction kernels take a length-0 array, so it carries no
 light cost.  Above about Phi = 3e-4 a BZ gel stops oscillating.
 """
@@ -126,10 +126,14 @@ class MovingStripe:
 class SwitchedLight:
     """A light pattern switched on at ``t_on`` and off at ``t_off`` (T0).
 
-    ``evaluate`` is the pattern's inside ``t_on <= t < t_off`` and zero outside, so
-    before ``t_on`` a lit gel's chemistry sees exactly the zeros of a dark one.  The
-    pattern keeps its own clock: a stripe switched on at ``t_on`` is where it would be
-    at ``t_on`` had it been on from 0.
+    ``evaluate`` is the pattern's for ``t_on < t <= t_off`` and zero outside, so up to
+    ``t_on`` a lit gel's chemistry sees exactly the zeros of a dark one.  The window is
+    open at ``t_on`` because the world's symmetric step evaluates the light at its
+    stages ``t + gamma dt`` and ``t + dt``: the step that ends at ``t_on`` stays dark,
+    so the state at ``t_on`` is the dark run's, bit for bit, and the first lit step is
+    the one that starts there (the explicit couplings, which evaluate the light at the
+    step's start, light one step later).  The pattern keeps its own clock: a stripe
+    switched on at ``t_on`` is where it would be at ``t_on`` had it been on from 0.
 
     Parameters
     ----------
@@ -156,8 +160,8 @@ class SwitchedLight:
                                  "leave it out (never off)")
 
     def is_on(self, t) -> bool:
-        """True when the light shines at time ``t``: ``t_on <= t < t_off``."""
-        return t >= self.t_on and (self.t_off is None or t < self.t_off)
+        """True when the light shines at time ``t``: ``t_on < t <= t_off``."""
+        return t > self.t_on and (self.t_off is None or t <= self.t_off)
 
     def evaluate(self, centroids, t, out):
         if self.is_on(t):

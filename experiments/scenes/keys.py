@@ -299,10 +299,11 @@ class LightSwitch:
     chosen by ``kind``)."""
 
     t_on: float = key(0.0, unit="T0", kind=real, test=at_least(0.0), allowed="t_on >= 0",
-                      meaning="the time the light goes on (0: from the start)")
+                      meaning="the light shines for t_on < t <= t_off: the state at t_on "
+                      "is the dark run's (0: on from the start)")
     t_off: float | None = key(None, unit="T0", kind=real, allowed="t_off > t_on, or none "
                               "(checked by gels.light.SwitchedLight)", default_text="never",
-                              meaning="the time the light goes off")
+                              meaning="the time after which it is dark again")
 
 
 @dataclass(frozen=True, kw_only=True)
