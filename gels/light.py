@@ -8,7 +8,9 @@ direction in the x-y plane, optionally re-entering with a period).
 :class:`SwitchedLight` wraps any of them to switch it on after ``t_on`` and off
 after ``t_off`` (zero intensity outside ``t_on < t <= t_off``).  A gel with no light has
 ``light = None`` and its reaction kernels take a length-0 array, so it carries no
-light cost.  Above about Phi = 3e-4 a BZ gel stops oscillating.
+light cost.  Above about Phi = 3e-4 a lone BZ gel with a no-flux surface stops
+oscillating; in a box of solution it takes about 3e-3, and a gel of the four-gel square,
+fed activator by its neighbours, about 2e-2 (docs/model.md, "BZ reaction").
 """
 
 from __future__ import annotations
