@@ -19,7 +19,7 @@ BY_CLASS = {
     "light (world)": "`gels.light.UniformLight`, `gels.light.MaskLight` (or "
                      "`gels.light.MaskLight.from_shapes`) or `gels.light.MovingStripe`, chosen "
                      "by `kind` ('uniform', the default, 'mask', 'stripe')",
-    "chemistry.light": "as `light (world)`",
+    "chemistry.light": "the same classes as `light (world)`",
 }
 
 
