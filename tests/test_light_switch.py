@@ -82,7 +82,8 @@ def _same_bits(a, b):
     ['light.kind="mask"', "light.size=[44.0,44.0]", "light.rectangles=[[0.0,0.0,22.0,44.0]]",
      "light.intensity=3e-2"],
     ['light.kind="stripe"', "light.width=10.0", "light.speed=1.0", "light.start=15.0",
-     "light.intensity=3e-2", "light.gels=[1,2]"]], ids=["uniform", "uniform-gel-0", "half-mask", "stripe-gels-1-2"])
+     "light.intensity=3e-2", "light.gels=[1,2]"]],
+    ids=["uniform", "uniform-gel-0", "half-mask", "stripe-gels-1-2"])
 def test_a_world_lit_after_its_end_is_the_dark_world_bit_for_bit(light):
     """The light's t_on after the end: node positions, U, W and the grid's u are the dark
     run's bytes after 4 T0 (32 steps); lit from 2 T0 instead, they are not (the test can
@@ -108,8 +109,9 @@ def test_a_lit_gel_of_a_random_phase_square_is_dark_before_t_on():
 def test_light_switched_on_stops_an_oscillating_gel_in_solution(tmp_path):
     """One gel in a box of solution (period about 44 T0 dark) lit with Phi = 3e-2 from
     120 T0: the same mean v as the dark run up to and including 120 T0 (the step ending
-    at t_on is dark), and after one period of the light its oscillation is gone (amplitude below 1 % of the dark one; 3e-3 is enough here,
-    see the light scenes' comments)."""
+    at t_on is dark), and after one period of the light its oscillation is gone
+    (amplitude below 1 % of the dark one; 3e-3 is enough here, see the light scenes'
+    comments)."""
     over = ["run.t_end=260.0", "run.record_every=1.0", "run.snapshot_every=1000.0"]
     light = ['light.kind="uniform"', "light.intensity=3e-2", "light.t_on=120.0"]
     dark, _ = run_scene("gel-in-solution", seed=1, overrides=over, out=tmp_path / "dark.nc")
