@@ -13,7 +13,9 @@ triangles of B whose grown box meets the points' box, bins those triangles into 
 uniform cell grid (every cell their grown box touches; cell size half of ``r_c`` + the
 largest triangle extent) and tests each point against the triangles of its own cell whose
 grown box holds it and whose own box is nearer than the closest triangle found so far
-(measured on the gathered 8^3 square: a call 145 -> 124 us, the same bits).  The cost is linear in the surface elements near the contact
+by more than the round-off of a computed distance (:data:`PRUNE_TOLERANCE`; measured on the
+gathered 8^3 square: a call 145 -> 124 us, the same trajectory bits; tested against
+measuring every triangle).  The cost is linear in the surface elements near the contact
 (measured: 4 gels of 10^3 nodes, 2 x 2 square 0.3 apart, 840 active pairs: 0.4 ms a call
 on one core; 8 gel widths apart: 20 us, the bounding boxes only).  Everything is serial: the
 scatter of reactions into triangle nodes runs in a fixed order, so results do not depend
@@ -32,9 +34,13 @@ from chemotaxis.contact_geometry import (bounding_box, box_distance_squared,
 
 #: Cell size of the narrow-phase grid in units of (cutoff + largest triangle extent).
 CELL_FACTOR = 0.5
-#: a triangle is measured unless its box is farther than the best distance so far times
-#: sqrt(BOUND_SLACK): the result is that of measuring them all (the tie rule included)
-BOUND_SLACK = 1.0 + 1e-9
+#: a triangle is measured unless its box is farther from the point than the best distance
+#: so far plus ``PRUNE_TOLERANCE (1 + |px| + |py| + |pz|)``: a computed point-triangle
+#: distance is within about 10 eps |p| of the exact one (the closest point is a weighted
+#: sum of coordinates), which the box's distance bounds from below, so a skipped triangle
+#: could not have come closer than the best (nor tied it: ties go to the lower index, met
+#: first); the result is that of measuring them all
+PRUNE_TOLERANCE = 1e-12
 
 
 @njit(cache=True)
@@ -222,6 +228,8 @@ def points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutof
         ck = min(int((pz - plo[2]) / h), dims[2] - 1)
         c = (ci * dims[1] + cj) * dims[2] + ck
         best_s = cutoff
+        slack = PRUNE_TOLERANCE * (1.0 + abs(px) + abs(py) + abs(pz))
+        bound = best_s + slack
         best_t = -1
         bnx = 0.0
         bny = 0.0
@@ -236,13 +244,13 @@ def points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutof
                 continue
             t = tsel[r]
             # a triangle whose box is farther than the best so far cannot win: not measured
-            # (the slack keeps a tie, and round-off in the squares, on the measured side)
-            if box_distance_squared(px, py, pz, tri_box_b, t) > best_s * best_s * BOUND_SLACK:
+            if box_distance_squared(px, py, pz, tri_box_b, t) > bound * bound:
                 continue
             s, nx, ny, nz, wa, wb, wc = _contact_with_triangle(px, py, pz, pos_b, tris_b[t, 0],
                                                                tris_b[t, 1], tris_b[t, 2])
             if s < best_s or (s == best_s and best_t >= 0 and t < best_t):
                 best_s = s
+                bound = s + slack
                 best_t = t
                 bnx = nx
                 bny = ny

@@ -355,3 +355,63 @@ def test_bad_adhesion_parameters_name_the_parameter(kwargs, name):
     from gel_errors import ParameterError
     with pytest.raises(ParameterError, match=name):
         Contact((12.0, 12.0, 8.0), **kwargs)
+
+
+def _brute_points_against_surface(pos_a, pos_b, tris, cutoff, stiffness, depth, width):
+    """Every point of ``pos_a`` against every triangle of B in ascending order, the kernel's
+    rule (closest within the reach, ties to the lower index) and its scatter order."""
+    from chemotaxis.contact_kernels import _contact_with_triangle, pair_force
+    reach = cutoff + width if depth > 0.0 else cutoff
+    force_a, force_b = np.zeros_like(pos_a), np.zeros_like(pos_b)
+    pairs, energy, nearest = 0, 0.0, np.inf
+    for n in range(pos_a.shape[0]):
+        best = (reach, -1, None)
+        for t in range(tris.shape[0]):
+            got = _contact_with_triangle(*pos_a[n], pos_b, *tris[t])
+            if got[0] < best[0]:
+                best = (got[0], t, got)
+        s, t, got = best
+        if t < 0:
+            continue
+        nearest = min(nearest, s)
+        f, e = pair_force(s, cutoff, stiffness, depth, width)
+        energy += e
+        pairs += s < cutoff
+        fvec = f * np.array(got[1:4])
+        force_a[n] += fvec
+        for v, w in zip(tris[t], got[4:7]):
+            force_b[v] -= w * fvec
+    return force_a, force_b, (pairs, energy, nearest)
+
+
+def test_the_pruned_narrow_phase_finds_what_measuring_every_triangle_finds_to_the_bit():
+    """Points far from the origin and within 1e-8 L0 of a face, or just off an edge where
+    two faces are equally near to round-off: the triangle the kernel skips by its box
+    (chemotaxis.contact_kernels.PRUNE_TOLERANCE) is never one that measuring would pick."""
+    rng = np.random.default_rng(11)
+    for noise in (0.1, 0.0):  # distorted, and flat faces whose boxes are their distances
+        _assert_pruned_search_is_exhaustive(rng, _gel_positions((31.0, 40.0, 0.0), rng, noise))
+
+
+def _assert_pruned_search_is_exhaustive(rng, pos_b):
+    centres = pos_b[TRIS].mean(axis=1)
+    normals = np.cross(pos_b[TRIS[:, 1]] - pos_b[TRIS[:, 0]], pos_b[TRIS[:, 2]] - pos_b[TRIS[:, 0]])
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    picks = rng.choice(TRIS.shape[0], 60, replace=False)
+    near = [centres[t] + normals[t] * d for t, d in zip(picks, 10.0 ** rng.uniform(-9, -1, 60))]
+    # above the middle of each edge of a triangle (a face's diagonal among them), where
+    # two triangles are equally near but for round-off
+    edges = [0.5 * (pos_b[TRIS[t, k]] + pos_b[TRIS[t, (k + 1) % 3]]) + normals[t] * height
+             for t in picks[:40] for k in range(3) for height in 10.0 ** rng.uniform(-9, -4, 2)]
+    pos_a = np.ascontiguousarray(np.vstack(near + edges + [pos_b[SURF[:30]] + 1e-9]))
+    points = np.arange(pos_a.shape[0], dtype=np.int64)
+    for depth, width in ((0.0, 1.0), (1e-4, 1.0)):
+        force_a, force_b, stats = np.zeros_like(pos_a), np.zeros_like(pos_b), np.zeros(3)
+        stats[2] = np.inf
+        points_against_surface(pos_a, points, pos_b, TRIS, _box(pos_b), _tri_boxes(pos_b), 0.5,
+                               0.015, depth, width, force_a, force_b, stats)
+        ref_a, ref_b, (pairs, energy, nearest) = _brute_points_against_surface(
+            pos_a, pos_b, TRIS, 0.5, 0.015, depth, width)
+        assert pairs > 100
+        assert force_a.tobytes() == ref_a.tobytes() and force_b.tobytes() == ref_b.tobytes()
+        assert (stats[0], stats[1], stats[2]) == (pairs, energy, nearest)
