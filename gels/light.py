@@ -141,7 +141,7 @@ class SwitchedLight:
     ----------
     pattern : a light of this module (anything with ``evaluate(centroids, t, out)``)
     t_on : float
-        The time the light goes on, >= 0 (0: on from the start).
+        The time the light goes on, >= 0 (0: on from the start, t = 0 included).
     t_off : float or None
         The time it goes off, > t_on; None: never.
 
@@ -162,8 +162,10 @@ class SwitchedLight:
                                  "leave it out (never off)")
 
     def is_on(self, t) -> bool:
-        """True when the light shines at time ``t``: ``t_on < t <= t_off``."""
-        return t > self.t_on and (self.t_off is None or t <= self.t_off)
+        """True when the light shines at time ``t``: ``t_on < t <= t_off``, and from
+        ``t = 0`` on when ``t_on`` is 0 (on from the start, as the bare pattern)."""
+        started = t >= 0.0 if self.t_on == 0.0 else t > self.t_on
+        return started and (self.t_off is None or t <= self.t_off)
 
     def evaluate(self, centroids, t, out):
         if self.is_on(t):

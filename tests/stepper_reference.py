@@ -3,14 +3,16 @@
 First made by the code before the steppers left the World (commit b2b5053), which the
 steppers then reproduced bit for bit.  Rewritten once since, when the element pass began
 to work on blocks of elements in coordinates relative to each element's first node
-(:mod:`gels.element_block`, issue 30): that changed every node force at round-off
-(7e-15 L0 in the positions of these runs) and nothing else, so the cases were rerun by
-the new code and the b2b5053 checkpoint continued by it.  Rewrite with
+(:mod:`gels.element_block`, issue 30): that changed every node force at round-off, so
+every stored number moved at round-off (positions by up to 1.5e-13 L0 after 3 T0, 7e-15
+in the Euler and Heun cases; U by up to 2.4e-14; the budget by up to 1e-13), and the cases
+were rerun by the new code and the b2b5053 checkpoint continued by it.  Rewrite with
 
     python tests/stepper_reference.py --write
 
 only after a deliberate change of the bits; the writer checks that one and two threads
-agree, and keeps the old checkpoint (continuing it) unless ``--new-checkpoint`` is given.
+agree, and keeps the old checkpoint (continuing it) unless ``--new-checkpoint --made-by
+COMMIT`` is given (then also set :data:`CHECKPOINT_MADE_BY` to COMMIT).
 
 Each case is a short run of a scene with small gels on a coarse grid; the file holds the
 final node positions, U, W and grid u (as arrays) and the budget.  One more case is a
@@ -37,6 +39,8 @@ CASES = {
 #: the checkpoint case: saved at RESUME_AT, continued to RESUME_END
 RESUME_SCENE = ("two-gels", SMALL)
 RESUME_AT, RESUME_END = 1.5, 3.0
+#: the code that wrote the stored checkpoint (its metadata, checked by the test)
+CHECKPOINT_MADE_BY = "b2b5053"
 BUDGET_KEYS = ("gels", "solution", "reaction_gels", "reaction_solution", "wall_loss",
                "residual", "max_step_residual")
 
@@ -72,7 +76,7 @@ def run_case(name):
     return state_of(world)
 
 
-def write(new_checkpoint=False, made_by="b2b5053"):
+def write(new_checkpoint=False, made_by=None):
     import numba
     from chemotaxis.checkpoint import save_checkpoint
     arrays = {}
@@ -87,6 +91,8 @@ def write(new_checkpoint=False, made_by="b2b5053"):
         print(name, digest(states[0]))
     numba.set_num_threads(1)
     if new_checkpoint or not CHECKPOINT.exists():
+        if not made_by:
+            raise SystemExit("a new checkpoint needs --made-by COMMIT, the code that writes it")
         world = build(*RESUME_SCENE)
         world.run(RESUME_AT)
         save_checkpoint(CHECKPOINT, world, None, {"made_by": made_by})
@@ -101,4 +107,5 @@ def write(new_checkpoint=False, made_by="b2b5053"):
 
 
 if __name__ == "__main__" and "--write" in sys.argv:
-    write(new_checkpoint="--new-checkpoint" in sys.argv)
+    made = sys.argv[sys.argv.index("--made-by") + 1] if "--made-by" in sys.argv else None
+    write(new_checkpoint="--new-checkpoint" in sys.argv, made_by=made)

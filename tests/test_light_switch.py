@@ -38,6 +38,14 @@ def test_switched_light_is_its_pattern_inside_the_window_and_zero_outside(patter
     assert SwitchedLight(pattern, t_on=10.0).is_on(1e9)  # no t_off: never off
 
 
+def test_a_light_from_the_start_with_an_end_shines_at_t_0_as_the_bare_pattern():
+    """t_on = 0 is on from the start: the explicit couplings and the lone gel evaluate the
+    light at a step's start, t = 0 included, so a t_off alone must not darken the first step."""
+    light = SwitchedLight(UniformLight(1e-3), t_on=0.0, t_off=5.0)
+    assert light.is_on(0.0) and light.is_on(5.0) and not light.is_on(5.001)
+    assert not SwitchedLight(UniformLight(1e-3), t_on=1.0).is_on(1.0)
+
+
 @pytest.mark.parametrize("args, name", [({"t_on": -1.0}, "t_on"),
                                         ({"t_on": float("nan")}, "t_on"),
                                         ({"t_on": 5.0, "t_off": 5.0}, "t_off"),

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from chemotaxis.checkpoint import load_checkpoint
-from tests.stepper_reference import (CASES, CHECKPOINT, REFERENCE, RESUME_END, run_case,
-                                     state_of)
+from tests.stepper_reference import (CASES, CHECKPOINT, CHECKPOINT_MADE_BY, REFERENCE,
+                                     RESUME_END, run_case, state_of)
 
 THREADS = [1, pytest.param(2, marks=pytest.mark.skipif(
     numba.config.NUMBA_NUM_THREADS < 2, reason="numba has one thread"))]
@@ -42,14 +42,14 @@ def _assert_same_bits(now, prefix):
 
 @pytest.mark.parametrize("threads", THREADS, indirect=True)
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_each_stepper_reproduces_the_bits_of_the_world_before_the_move(case, threads):
+def test_each_stepper_reproduces_the_stored_bits(case, threads):
     _assert_same_bits(run_case(case), case)
 
 
 @pytest.mark.parametrize("threads", THREADS, indirect=True)
 def test_a_checkpoint_written_before_the_move_continues_bit_identically(threads):
     world, _, meta = load_checkpoint(CHECKPOINT)
-    assert meta == {"made_by": "b2b5053"}
+    assert meta == {"made_by": CHECKPOINT_MADE_BY}
     assert "_stepper" not in world.__dict__
     world.run(RESUME_END)
     _assert_same_bits(state_of(world), "resume")
