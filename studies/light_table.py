@@ -1,14 +1,18 @@
 """The light's table (issue 29, item 6): turning rings, dark and lit from ``t_on`` on.
 
 The first folder is the dark ensemble, the others lit ensembles of the same seeds whose
-light goes on at ``--t-on`` (they are the dark runs, bit for bit, up to it).  Per seed: the
-ring's turn rate before the light (rad per 1000 T0; dark and lit agree), its rate after it
-and its answer in each folder (:mod:`analysis.light_response`: stopped, slowed, kept,
-reversed; started or still for a ring that did not turn), and the assembly rule's class
-at the end (:mod:`analysis.assembly`).  Then per folder the counts of the answers, the
-sign of the turning rings after the light (ccw / cw with the binomial test of an even split:
-does the light set the direction?), and Fisher's exact test of "stopped or slowed" in each
-lit folder against the dark one::
+light goes on at ``--t-on`` (they are the dark runs, bit for bit, up to it); only the seeds
+finished in every folder count.  Per seed: whether the ring is assembled by the assembly
+rule over the window before the light (:mod:`analysis.assembly`, ending at ``t_on``), its
+turn rate before the light (rad per 1000 T0; dark and lit agree), its rate after it and
+its answer in each folder (:mod:`analysis.light_response`: stopped, slowed, kept,
+reversed; started or still for a ring that did not turn), and the rule's class at the end.
+Then per folder the counts of the answers, the sign of the turning rings after the light
+(ccw / cw with the binomial test of an even split: does the light set the direction?), and,
+over the rings that turned before the light, "stopped or slowed" in each lit folder against
+the dark one, seed by seed: the runs are paired (the same seed, the same run up to
+``t_on``), so the test is McNemar's exact one, a binomial test on the seeds where the two
+disagree::
 
     python -m studies.light_table DARK LIT [LIT ...] --t-on 6000
 """
@@ -26,20 +30,27 @@ from analysis.light_response import ANSWERS, BEFORE, SETTLE, answer_counts, ligh
 
 
 def folder_responses(folder, t_on, before=BEFORE, settle=SETTLE) -> dict:
-    """``{seed: (LightResponse, end class)}`` of every finished replica of ``folder``."""
-    return {seed: (light_response(ds, t_on, before, settle), classify_assembly(ds).cls)
+    """``{seed: (LightResponse, class before t_on, end class)}`` of every finished replica
+    of ``folder``."""
+    return {seed: (light_response(ds, t_on, before, settle),
+                   classify_assembly(ds, t_end=t_on).cls, classify_assembly(ds).cls)
             for seed, ds in load_replicas(folder)}
+
+
+def common_seeds(results) -> list[int]:
+    """The seeds finished in every folder."""
+    return sorted(set.intersection(*(set(r) for r in results)))
 
 
 def seed_rows(names, results) -> str:
     """Markdown: one row per seed present in every folder."""
-    seeds = sorted(set.intersection(*(set(r) for r in results)))
-    head = "| seed | before |" + "".join(f" {n}: after | {n}: answer | {n}: end |" for n in names)
-    lines = [head, "|---|---|" + "---|---|---|" * len(names)]
-    for s in seeds:
-        row = f"| {s} | {results[0][s][0].rate_before:+.3f} |"
+    head = ("| seed | class before | before |"
+            + "".join(f" {n}: after | {n}: answer | {n}: end |" for n in names))
+    lines = [head, "|---|---|---|" + "---|---|---|" * len(names)]
+    for s in common_seeds(results):
+        row = f"| {s} | {results[0][s][1]} | {results[0][s][0].rate_before:+.3f} |"
         for r in results:
-            resp, cls = r[s]
+            resp, _, cls = r[s]
             row += f" {resp.rate_after:+.3f} | {resp.answer} | {cls} |"
         lines.append(row)
     return "\n".join(lines)
@@ -54,23 +65,37 @@ def direction_split(responses) -> tuple[int, int, float]:
     return ccw, cw, p
 
 
+def paired_test(dark, lit) -> tuple[int, int, int, float]:
+    """Over the seeds whose ring turned before the light (paired dark and lit answers):
+    (turning seeds, stopped or slowed when lit only, when dark only, McNemar's exact p)."""
+    turned = [s for s in dark if dark[s].answer in ("stopped", "slowed", "kept", "reversed")]
+    halted = ("stopped", "slowed")
+    lit_only = sum(lit[s].answer in halted and dark[s].answer not in halted for s in turned)
+    dark_only = sum(dark[s].answer in halted and lit[s].answer not in halted for s in turned)
+    n = lit_only + dark_only
+    p = float(stats.binomtest(lit_only, n).pvalue) if n else 1.0
+    return len(turned), lit_only, dark_only, p
+
+
 def summary(names, results) -> str:
-    lines = ["| folder | " + " | ".join(ANSWERS) + " | turning after: ccw / cw (p) |",
+    seeds = common_seeds(results)
+    by_folder = [{s: r[s][0] for s in seeds} for r in results]
+    lines = [f"Over the {len(seeds)} seeds finished in every folder.", "",
+             "| folder | " + " | ".join(ANSWERS) + " | turning after: ccw / cw (p) |",
              "|---|" + "---|" * (len(ANSWERS) + 1)]
-    for name, r in zip(names, results):
-        responses = [v[0] for v in r.values()]
-        counts = answer_counts(responses)
-        ccw, cw, p = direction_split(responses)
+    for name, resp in zip(names, by_folder):
+        counts = answer_counts(resp.values())
+        ccw, cw, p = direction_split(resp.values())
         lines.append(f"| {name} | " + " | ".join(str(counts[a]) for a in ANSWERS)
                      + f" | {ccw} / {cw} ({p:.3g}) |")
-    dark = [v[0] for v in results[0].values()]
-    k_dark = sum(r.answer in ("stopped", "slowed") for r in dark)
-    for name, r in zip(names[1:], results[1:]):
-        lit = [v[0] for v in r.values()]
-        k_lit = sum(r_.answer in ("stopped", "slowed") for r_ in lit)
-        p = stats.fisher_exact([[k_lit, len(lit) - k_lit], [k_dark, len(dark) - k_dark]]).pvalue
-        lines.append(f"\n{name} against {names[0]}: stopped or slowed {k_lit} of {len(lit)} "
-                     f"against {k_dark} of {len(dark)}, Fisher exact p = {p:.3g}")
+    for name, lit in zip(names[1:], by_folder[1:]):
+        n, lit_only, dark_only, p = paired_test(by_folder[0], lit)
+        halted_lit = sum(lit[s].answer in ("stopped", "slowed") for s in lit
+                         if by_folder[0][s].answer in ("stopped", "slowed", "kept", "reversed"))
+        halted_dark = sum(r.answer in ("stopped", "slowed") for r in by_folder[0].values())
+        lines.append(f"\n{name} against {names[0]}, the {n} rings that turned before the "
+                     f"light: stopped or slowed {halted_lit} lit, {halted_dark} dark; {lit_only} "
+                     f"seeds only lit, {dark_only} only dark, McNemar exact p = {p:.3g}")
     return "\n".join(lines)
 
 

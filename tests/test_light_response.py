@@ -55,16 +55,18 @@ def test_a_light_without_records_around_it_is_refused_naming_t_on():
 
 def test_counts_and_the_table_of_a_dark_and_a_lit_folder(tmp_path, capsys):
     dark, lit = tmp_path / "dark", tmp_path / "lit"
-    for folder, afters in ((dark, (0.3, -0.3, 0.3)), (lit, (0.0, 0.0, 0.3))):
-        folder.mkdir()
-        for seed, (before, after) in enumerate(zip((0.3, -0.3, 0.3), afters)):
+    for folder, afters in ((dark, (0.3, -0.3, 0.3, 0.3)), (lit, (0.0, 0.0, 0.3))):
+        folder.mkdir()  # seed 3 has no lit twin: it does not count
+        for seed, (before, after) in enumerate(zip((0.3, -0.3, 0.3, 0.3), afters)):
             _ring(before, after, seed=seed).to_netcdf(folder / f"ring-seed{seed:04d}.nc")
     main([str(dark), str(lit), "--t-on", str(T_ON)])
     text = capsys.readouterr().out
-    assert "| 1 | -0.300 | -0.300 | kept |" in text
+    assert "| 1 | not_assembled | -0.300 | -0.300 | kept |" in text
     assert "0.000 | stopped | not_assembled |" in text
+    assert "Over the 3 seeds finished in every folder." in text
     assert "| dark | 0 | 0 | 3 | 0 | 0 | 0 | 2 / 1" in text
     assert "| lit | 2 | 0 | 1 | 0 | 0 | 0 | 1 / 0" in text
-    assert "stopped or slowed 2 of 3 against 0 of 3" in text
+    assert "the 3 rings that turned before the light: stopped or slowed 2 lit, 0 dark; 2 seeds" in text
+    assert "McNemar exact p = 0.5" in text
     counts = answer_counts([light_response(_ring(0.3, 0.0), T_ON)])
     assert counts["stopped"] == 1 and sum(counts.values()) == 1
