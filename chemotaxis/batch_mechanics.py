@@ -94,7 +94,8 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
             m = mb + i
             p, pres = element_state(vol[i], True, W[m] * pi_scale, pi_power, chi0, chi1, c0v0,
                                     phi0)
-            element_volume[m] = vol[i]
+            if kind != PRESSURE:
+                element_volume[m] = vol[i]
             element_phi[m] = p
             element_pressure[m] = pres
             q[i] = 0.25 * pres

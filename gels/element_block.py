@@ -10,7 +10,7 @@ measured on the gathered 8^3 square (``studies.bench_checkpoint``): a force-only
 2048 elements took about half the time of the element-at-a-time pass it replaced.
 
 Relative coordinates keep the round-off of every formula at the scale of an element
-(about 1) rather than of its place in the box (up to 40 L0).  The arithmetic of each
+(about 1) rather than of its place in the box (up to about 50 L0).  The arithmetic of each
 element is the same in every pass and on every thread count, so a lone gel and the
 world give the same bits (tested).
 
@@ -24,8 +24,8 @@ derives them):
 * F1 on corner ``l``: ``k sum_p (d_p - d_l)`` over its four partners ``p`` (the nodes that
   differ from ``l`` in two or three lattice offsets).  With ``S = sum of all eight d``,
   the partners' sum is ``S - d_l - d_{l^1} - d_{l^2} - d_{l^4}``, so
-  ``F1_l = k (S - 5 d_l - d_{l^1} - d_{l^2} - d_{l^4})`` (:func:`corner_f1`), 5 additions
-  per axis instead of 8;
+  ``F1_l = k (S - 5 d_l - d_{l^1} - d_{l^2} - d_{l^4})`` (:func:`corner_f1`), 5 operations
+  per corner and axis (besides the sum ``S``, which the eight corners share) instead of 8;
 * the face sum of corner ``l``, which the pressure multiplies: the three faces
   ``0 + a``, ``2 + b``, ``4 + c`` at ``l = a + 2b + 4c`` (:func:`corner_face_sum`).
 """

@@ -59,7 +59,6 @@ ELEMENTS_PER_CHUNK = 64
 """Elements per parallel work item of :func:`element_forces` (results do not depend on it)."""
 
 
-
 @njit(cache=True, inline="always")
 def element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0):
     """``(phi, P)`` of an element of volume ``vol``: ``phi = phi0 / V`` and the pressure

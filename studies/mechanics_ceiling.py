@@ -22,7 +22,8 @@ reused from cache by its eight elements (1.42 nodes per element in an 8^3 gel): 
 the element's eight node indices (64), W (8), the node coordinates (1.42 x 24) and the
 node sums read back in the node loop (1.42 x 32); writes of volume, phi and pressure
 (24), the node sums (1.42 x 32) and the velocities (1.42 x 24); the full pass also writes
-the 18 face numbers, the centroid and the Jacobian (176).
+the 18 face numbers, the centroid and the Jacobian (176) and the W-free corner parts, the F1
+share and the face sum of each corner (48 numbers, 384).
 
 The ceiling kernel (:func:`intensity_kernel`) streams rows of the same bytes and does the
 same number of multiply-adds per row in eight independent chains: what plain, simple numba
@@ -46,7 +47,7 @@ FLOPS = {
 BYTES = {
     "force-only": 64 + 8 + NODES_PER_ELEMENT * (24 + 32) + 24 + NODES_PER_ELEMENT * (32 + 24),
 }
-BYTES["full"] = BYTES["force-only"] + 176
+BYTES["full"] = BYTES["force-only"] + 176 + 384
 
 
 @njit(cache=True)

@@ -16,6 +16,7 @@ Wall times come from the runs themselves, so take them side by side on an idle m
 from __future__ import annotations
 
 import argparse
+import itertools
 
 import numpy as np
 
@@ -23,7 +24,8 @@ from studies.precision_checkpoint import errors
 
 
 def rows_of(runs, ref):
-    """``(code, dt, wall, period error, centroid error)`` per run, sorted by code, then dt."""
+    """``(code, dt, wall, period error, centroid error)`` per run, sorted by code, then by
+    dt from the largest down."""
     out = []
     for code, path in runs:
         r = dict(np.load(path))
@@ -46,7 +48,7 @@ def plot(rows, path, title=""):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
     codes = list(dict.fromkeys(row[0] for row in rows))
-    for code, marker in zip(codes, "osd^v"):
+    for code, marker in zip(codes, itertools.cycle("osd^v")):
         mine = [row for row in rows if row[0] == code]
         wall = [row[2] for row in mine]
         for ax, col in zip(axes, (3, 4)):

@@ -1,6 +1,6 @@
 """Sphinx extension of this documentation.
 
-* Inline code that names an object of the project (```gels.mechanics.element_one```, as
+* Inline code that names an object of the project (```gels.element_block.corner_f1```, as
   docs/model.md and the guide write them) becomes a cross-reference into the API
   reference, to the module that defines the object (a name re-exported by a package is
   followed to its home).  A name that does not resolve is a warning, so the ``-W``
