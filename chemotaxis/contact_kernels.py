@@ -35,11 +35,11 @@ from chemotaxis.contact_geometry import (bounding_box, box_distance_squared,
 #: Cell size of the narrow-phase grid in units of (cutoff + largest triangle extent).
 CELL_FACTOR = 0.5
 #: a triangle is measured unless its box is farther from the point than the best distance
-#: so far plus ``PRUNE_TOLERANCE (1 + |px| + |py| + |pz|)``: a computed point-triangle
-#: distance is within about 10 eps |p| of the exact one (the closest point is a weighted
-#: sum of coordinates), which the box's distance bounds from below, so a skipped triangle
-#: could not have come closer than the best (nor tied it: ties go to the lower index, met
-#: first); the result is that of measuring them all
+#: so far plus ``PRUNE_TOLERANCE * (1 + abs(px) + abs(py) + abs(pz))``: a computed
+#: point-triangle distance is within about ``10 eps abs(p)`` of the exact one (the closest
+#: point is a weighted sum of coordinates), which the box's distance bounds from below, so
+#: a skipped triangle could not have come closer than the best (nor tied it: ties go to the
+#: lower index, met first); the result is that of measuring them all
 PRUNE_TOLERANCE = 1e-12
 
 
