@@ -44,9 +44,9 @@ import numpy as np
 from numba import njit, prange
 
 from gels.constitutive import mobility
-from gels.element_block import BLOCK, corner_face_sum, corner_sums, faces_and_volume
+from gels.element_block import (BLOCK, block_geometry, block_scratch, corner_face_sum,
+                                min_corner_jacobians, store_centroids)
 from gels.element_block import corner_f1 as block_corner_f1
-from gels.element_block import load_block, min_corner_jacobians, store_centroids
 from gels.mechanics import element_state
 
 
@@ -63,17 +63,10 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
     """One gel of :func:`batch_mechanics`: nodes ``n0:n1``, elements ``m0:m1`` (stacked
     numbering), ``pi_c = W[m] pi_scale`` with power ``pi_power``; the elements block by
     block (:mod:`gels.element_block`)."""
-    d = np.empty((8, 3, BLOCK))
-    origin = np.empty((3, BLOCK))
-    fa = np.empty((6, 3, BLOCK))
-    vol = np.empty(BLOCK)
-    s = np.empty((3, BLOCK))
-    q = np.empty(BLOCK)
-    share = np.empty((8, 3, BLOCK))
+    d, origin, fa, vol, s, q, worst, bad = block_scratch()
+    share = np.empty((8, 3, BLOCK))  # each corner's F1 + F2, and in a full pass its parts
     f1b = np.empty((8, 3, BLOCK))
     gb = np.empty((8, 3, BLOCK))
-    worst = np.empty(BLOCK)
-    bad = np.empty(BLOCK)
     k = c0v0 / 12.0
     full = kind == FULL
     for n in range(n0, n1):
@@ -87,9 +80,7 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
             for i in range(nb):
                 vol[i] = element_volume[mb + i]
         else:
-            load_block(node_positions, element_nodes, mb, nb, d, origin)
-            faces_and_volume(d, fa, vol, nb)
-            corner_sums(d, s, nb)
+            block_geometry(node_positions, element_nodes, mb, nb, d, origin, fa, vol, s)
         for i in range(nb):
             m = mb + i
             p, pres = element_state(vol[i], True, W[m] * pi_scale, pi_power, chi0, chi1, c0v0,

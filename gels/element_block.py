@@ -46,6 +46,25 @@ _NODE_FACES = NODE_FACES
 
 
 @njit(cache=True, inline="always")
+def block_scratch():
+    """The work arrays of one block: ``(d, origin, fa, vol, s, q, worst, bad)``, the shapes
+    the functions below take (``q`` for ``P / 4`` per element)."""
+    return (np.empty((8, 3, BLOCK)), np.empty((3, BLOCK)), np.empty((6, 3, BLOCK)),
+            np.empty(BLOCK), np.empty((3, BLOCK)), np.empty(BLOCK), np.empty(BLOCK),
+            np.empty(BLOCK))
+
+
+@njit(cache=True, inline="always")
+def block_geometry(node_positions, element_nodes, m0, nb, d, origin, fa, vol, s):
+    """The geometry every pass needs of elements ``m0 .. m0 + nb - 1``: their relative
+    corners (:func:`load_block`), faces and volumes (:func:`faces_and_volume`) and corner
+    sums (:func:`corner_sums`)."""
+    load_block(node_positions, element_nodes, m0, nb, d, origin)
+    faces_and_volume(d, fa, vol, nb)
+    corner_sums(d, s, nb)
+
+
+@njit(cache=True, inline="always")
 def load_block(node_positions, element_nodes, m0, nb, d, origin):
     """Corners of elements ``m0 .. m0 + nb - 1`` into ``d``, relative to each element's
     first node, whose position goes to ``origin``."""

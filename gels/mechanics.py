@@ -51,9 +51,8 @@ import numpy as np
 from numba import njit, prange
 
 from gels.constitutive import mobility, osmotic_pressure
-from gels.element_block import (BLOCK, corner_f1, corner_face_sum, corner_sums,
-                                faces_and_volume, load_block, min_corner_jacobians,
-                                store_centroids)
+from gels.element_block import (BLOCK, block_geometry, block_scratch, corner_f1,
+                                corner_face_sum, min_corner_jacobians, store_centroids)
 
 ELEMENTS_PER_CHUNK = 64
 """Elements per parallel work item of :func:`element_forces` (results do not depend on it)."""
@@ -87,21 +86,12 @@ def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_
 
     Equation: docs/model.md, "Gel geometry", "Pressure" and "Forces".
     """
-    d = np.empty((8, 3, BLOCK))
-    origin = np.empty((3, BLOCK))
-    fa = np.empty((6, 3, BLOCK))
-    vol = np.empty(BLOCK)
-    s = np.empty((3, BLOCK))
-    q = np.empty(BLOCK)
-    worst = np.empty(BLOCK)
-    bad = np.empty(BLOCK)
+    d, origin, fa, vol, s, q, worst, bad = block_scratch()
     has_pi = pi_coeff.shape[0] > 0
     k = c0v0 / 12.0
     for mb in range(m0, m1, BLOCK):
         nb = min(BLOCK, m1 - mb)
-        load_block(node_positions, element_nodes, mb, nb, d, origin)
-        faces_and_volume(d, fa, vol, nb)
-        corner_sums(d, s, nb)
+        block_geometry(node_positions, element_nodes, mb, nb, d, origin, fa, vol, s)
         store_centroids(origin, s, nb, mb, element_centroid)
         min_corner_jacobians(d, nb, worst, bad)
         for i in range(nb):
