@@ -65,16 +65,18 @@ def direction_split(responses) -> tuple[int, int, float]:
     return ccw, cw, p
 
 
-def paired_test(dark, lit) -> tuple[int, int, int, float]:
+def paired_test(dark, lit) -> tuple[int, int, int, int, int, float]:
     """Over the seeds whose ring turned before the light (paired dark and lit answers):
-    (turning seeds, stopped or slowed when lit only, when dark only, McNemar's exact p)."""
+    (turning seeds, stopped or slowed lit, dark, lit only, dark only, McNemar's exact p)."""
     turned = [s for s in dark if dark[s].answer in ("stopped", "slowed", "kept", "reversed")]
     halted = ("stopped", "slowed")
-    lit_only = sum(lit[s].answer in halted and dark[s].answer not in halted for s in turned)
-    dark_only = sum(dark[s].answer in halted and lit[s].answer not in halted for s in turned)
+    lit_h = [s for s in turned if lit[s].answer in halted]
+    dark_h = [s for s in turned if dark[s].answer in halted]
+    lit_only = len(set(lit_h) - set(dark_h))
+    dark_only = len(set(dark_h) - set(lit_h))
     n = lit_only + dark_only
     p = float(stats.binomtest(lit_only, n).pvalue) if n else 1.0
-    return len(turned), lit_only, dark_only, p
+    return len(turned), len(lit_h), len(dark_h), lit_only, dark_only, p
 
 
 def summary(names, results) -> str:
@@ -89,10 +91,7 @@ def summary(names, results) -> str:
         lines.append(f"| {name} | " + " | ".join(str(counts[a]) for a in ANSWERS)
                      + f" | {ccw} / {cw} ({p:.3g}) |")
     for name, lit in zip(names[1:], by_folder[1:]):
-        n, lit_only, dark_only, p = paired_test(by_folder[0], lit)
-        halted_lit = sum(lit[s].answer in ("stopped", "slowed") for s in lit
-                         if by_folder[0][s].answer in ("stopped", "slowed", "kept", "reversed"))
-        halted_dark = sum(r.answer in ("stopped", "slowed") for r in by_folder[0].values())
+        n, halted_lit, halted_dark, lit_only, dark_only, p = paired_test(by_folder[0], lit)
         lines.append(f"\n{name} against {names[0]}, the {n} rings that turned before the "
                      f"light: stopped or slowed {halted_lit} lit, {halted_dark} dark; {lit_only} "
                      f"seeds only lit, {dark_only} only dark, McNemar exact p = {p:.3g}")
