@@ -92,7 +92,8 @@ def _cmd_ensemble(args) -> int:
                               retry_failed=args.retry_failed, progress=not args.quiet,
                               checkpoint_every=args.checkpoint_every,
                               keep_final_state=not args.no_final_state,
-                              max_resumes=_max_resumes(args.max_resumes))
+                              max_resumes=_max_resumes(args.max_resumes),
+                              branch_from=args.branch_from)
     except KeyboardInterrupt:  # Ctrl-C in the parent: the workers stop with it
         print(f"chemotaxis: interrupted: finished replicas are kept in {out}, running ones "
               "keep their last checkpoint; the same command resumes", file=sys.stderr)
@@ -316,6 +317,11 @@ def build_parser() -> argparse.ArgumentParser:
     ens.add_argument("--max-resumes", default=None, metavar="N",
                      help="resume a replica whose worker is lost (killed, crashed) from its "
                           "last checkpoint up to N times before marking it failed (default 3)")
+    ens.add_argument("--branch-from", default=None, metavar="DIR",
+                     help="start each new replica from the same seed's final state in the "
+                          "ensemble folder DIR, when it repeats that run bit for bit up to "
+                          "there (the same scene and seed but a [light] whose t_on is no "
+                          "earlier)")
     ens.add_argument("--quiet", action="store_true", help="no progress line")
     ens.set_defaults(func=_cmd_ensemble)
     scr = sub.add_parser("screen", help="run every point of a screen file as a resumable "

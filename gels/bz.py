@@ -172,6 +172,14 @@ class BZChemistry(Chemistry):
         gel.ensure_geometry()
         return self.U / gel.element_volume, self.W / gel.element_volume
 
+    def set_light(self, light) -> None:
+        """Shine ``light`` (a pattern of :mod:`gels.light`, or None: dark) from now on, on
+        an attached chemistry; a run branched from a dark one gets its light this way
+        (:mod:`experiments.runs.branch`)."""
+        self.light = light
+        if self.U is not None:
+            self._light = np.zeros(self.U.shape[0]) if light is not None else _EMPTY
+
     def light_values(self, gel, time):
         if self.light is None:
             return _EMPTY

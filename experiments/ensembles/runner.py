@@ -37,7 +37,9 @@ full state next to its file on that schedule, and a rerun replica (killed, stopp
 left running) continues from its last checkpoint, bit-identically.  Replicas of world
 scenes keep their final state (``keep_final_state``), and a later ``t_end`` on a finished
 folder extends them (:mod:`experiments.ensemble_extension`); without ``t_end`` a folder
-runs to its own end time.
+runs to its own end time.  With ``branch_from`` (``--branch-from DIR``) new replicas start
+from the same seeds' final states in another folder, when that repeats them bit for bit
+(:mod:`experiments.ensembles.branch`: a light switched on later).
 
 Knows about scenes and runs (through :func:`experiments.run.run_scene`) and dask; the
 simulation packages know nothing about it.
@@ -157,7 +159,7 @@ def _remove_stale_temporaries(out_dir: Path, names) -> None:
 def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=None,
                  scheduler=None, retry_failed=False, progress=True, checkpoint_every=None,
                  replica_setup=None, keep_final_state=True,
-                 max_resumes=MAX_RESUMES) -> EnsembleResult:
+                 max_resumes=MAX_RESUMES, branch_from=None) -> EnsembleResult:
     """Run the replicas of ``scene`` for ``seeds`` into ``out_dir``; resume what is there.
 
     Parameters
@@ -188,6 +190,10 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
         connection closed) is submitted again in this run, continuing from its last
         checkpoint (with ``checkpoint_every``; else from its start), before it is marked
         failed (default :data:`MAX_RESUMES`; 0: mark it failed at once)
+    branch_from : an ensemble folder of the same seeds whose final states the new replicas
+        start from instead of t = 0, when each repeats its source bit for bit up to there
+        (the same scene and seed but a ``[light]`` switched on no earlier;
+        :mod:`experiments.ensembles.branch`); seeds already in ``out_dir`` are left alone
 
     Returns an :class:`EnsembleResult`; every seed's state is in ``result.manifest``.
     Bad arguments raise :class:`~gel_errors.ParameterError`; a failing replica does not
@@ -225,6 +231,10 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
     ends = (float(scene_dict.get("run", {}).get("t_end", 100.0)),  # asked for, and the
             float(load_scene(scene, overrides)[1].get("run", {}).get("t_end", 100.0)))  # scene's
     keep_final_state = bool(keep_final_state) and world_scene
+    if branch_from is not None and not world_scene:
+        raise ParameterError("--branch-from", str(branch_from),
+                             "only with a world scene (one with a [box]): a lone gel keeps no "
+                             "saved states")
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ParameterError("out", str(out_dir), "a folder (it is a file)")
@@ -237,7 +247,7 @@ def run_ensemble(scene, seeds, out_dir, *, overrides=(), t_end=None, workers=Non
             return _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end,
                                   workers, remote, retry_failed, progress, checkpoint_every,
                                   replica_setup, ends, keep_final_state, world_scene,
-                                  int(max_resumes))
+                                  int(max_resumes), (branch_from, scene_dict))
     finally:
         if remote is not None and remote[2]:
             remote[0].close()
@@ -283,8 +293,9 @@ def _plan(manifest, seed_list, out_dir, end, old_end, retry_failed):
 
 def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end, workers,
                    remote, retry_failed, progress, checkpoint_every, replica_setup, ends,
-                   keep_final, world_scene, max_resumes):
-    """The part of :func:`run_ensemble` that runs under the folder's lock."""
+                   keep_final, world_scene, max_resumes, branch):
+    """The part of :func:`run_ensemble` that runs under the folder's lock; ``branch`` is
+    ``(folder or None, the scene as run)``."""
     from experiments import ensemble_extension as extension
 
     end, scene_end = ends
@@ -323,6 +334,10 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
         manifest["t_end"] = t_end
     manifest["end_time"] = end
 
+    branched = {}
+    if branch[0] is not None:
+        from experiments.ensembles.branch import branch_replicas
+        branched = branch_replicas(branch[0], out_dir, name, branch[1], to_run, manifest)
     ensemble_cluster.warm_numba_cache(scene, overrides, to_run[0])
     names = [replica_file_name(name, s) for s in to_run]
     _remove_stale_temporaries(out_dir, names)
@@ -355,7 +370,9 @@ def _run_in_folder(scene, name, scene_text, seed_list, out_dir, overrides, t_end
                 "state": "running", "file": out.name, "seed": s, "entropy": int(seq.entropy),
                 "spawn_key": list(seq.spawn_key), "attempt": previous.get("attempt", 0) + 1,
                 "submitted": now(),  # the history of lost workers stays with the replica
-                **{k: previous[k] for k in ("resumed", "lost_workers") if k in previous}}
+                **{k: previous[k] for k in ("resumed", "lost_workers", "branched_from")
+                   if k in previous},
+                **({"branched_from": branched[s]} if s in branched else {})}
             if s in extended:  # (a replica resumed after a lost worker keeps its own)
                 manifest["seeds"][str(s)]["extended_from"] = (
                     previous["extended_from"] if previous.get("state") == "running"

@@ -13,7 +13,9 @@ state, renamed to ``<out>.final.checkpoint``: a resumed run with a larger end ti
 continues from there and writes the whole record again.  A run resumed from a final
 state keeps its new one too, so the final state never falls behind the output.  Every
 checkpoint and the output record which code made each part of the run
-(:mod:`experiments.provenance`, the attribute ``segments``).
+(:mod:`experiments.provenance`, the attribute ``segments``).  A run branched from another
+run's state (:mod:`experiments.runs.branch`) resumes from the checkpoint the branch wrote;
+the attribute ``branched_from`` says from where.
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ def _start(about, source, quiet):
     require_reachable_end(t_end, world.time)
     first_end = float(meta["run"].get("t_end", 100.0))
     extra = {"resumed_at_t": world.time, "_segments": meta.get("segments")}
+    if meta.get("branched_from"):  # (experiments.runs.branch) kept by every later save
+        extra["branched_from"] = meta["branched_from"]
     if first_end != t_end:
         extra["t_end_changed"] = f"started with t_end = {first_end:g}, resumed to {t_end:g}"
     if not quiet:
@@ -87,7 +91,8 @@ def run_world(about, out, quiet, checkpoint_every, source=None, observer=None,
     def save(w):
         ckpt_module.save_checkpoint(ckpt, w, recorder, {
             "run": run, "identity": identity, "segments": segments(w),
-            "wall": wall_before + _time.perf_counter() - start})
+            "wall": wall_before + _time.perf_counter() - start,
+            **({"branched_from": extra["branched_from"]} if "branched_from" in extra else {})})
 
     stop_reason, error, saved, signum = "t_end reached", None, None, None
     with StopSignals() as signals:  # a signal while writing waits for the file
