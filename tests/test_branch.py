@@ -79,9 +79,11 @@ def test_a_branch_the_light_alone_does_not_explain_is_refused_naming_the_differe
     assert not checkpoint_path(tmp_path / "b.nc").exists()
 
 
-def test_the_rules_of_a_branch_cover_seed_and_a_light_the_source_already_had():
+def test_the_rules_of_a_branch_cover_seed_labels_and_a_light_the_source_already_had():
+    """Another title or description changes no bit: allowed (the shipped light scenes
+    have their own titles); another seed, or a light the source had, is not."""
     values = {"box": {"h": 2.0}, "run": {"dt": 0.1}}
-    lit = dict(values, light={"kind": "uniform", "t_on": 5.0})
+    lit = dict(values, light={"kind": "uniform", "t_on": 5.0}, title="lit", description="x")
     ok = {"scene": "a", "values": values, "seed": 1}
     assert branch_problems(ok, {"scene": "b", "values": lit, "seed": 1}, 5.0) == []
     assert branch_problems(ok, {"scene": "a", "values": values, "seed": 2}, 5.0) == ["seed 1 -> 2"]

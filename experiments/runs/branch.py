@@ -4,7 +4,8 @@ A run of scene B may start from a saved state of a run of scene A at time ``t_b`
 final state or a checkpoint) instead of from t = 0, when B's trajectory up to ``t_b`` is
 A's bit for bit.  This module allows exactly the one case where that is known, and checks
 it: the same seed and the same scene as run (every key, every override), except a
-``[light]`` that B has, A has not, and B switches on at ``light.t_on >= t_b``.  Before
+``[light]`` that B has, A has not, and B switches on at ``light.t_on >= t_b`` (the labels
+``title`` and ``description`` may differ too).  Before
 ``t_on`` a switched light is dark, and a dark light changes no bit of a run
 (``tests/test_light_switch.py``); after ``t_b`` both runs step the same state the same way.
 Any other difference is refused, naming it.
@@ -29,6 +30,9 @@ from gel_errors import ParameterError
 BRANCHABLE = ("light",)
 """The scene tables a branch may add: a light that is still dark at the branch time."""
 
+LABELS = ("title", "description")
+"""Top-level scene keys that name a run and change nothing in it: they may differ."""
+
 TOLERANCE = 1e-9
 """Times closer than this (T0) are the same time."""
 
@@ -42,7 +46,7 @@ def branch_problems(source: dict, target: dict, t_branch: float) -> list[str]:
         problems.append(f"seed {source.get('seed')!r} -> {target.get('seed')!r}")
     old, new = source.get("values", {}), target.get("values", {})
     for key in sorted(set(old) | set(new)):
-        if old.get(key) == new.get(key):
+        if old.get(key) == new.get(key) or key in LABELS:
             continue
         if key not in BRANCHABLE:
             problems.append(f"[{key}] differs")
