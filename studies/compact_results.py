@@ -12,11 +12,14 @@ variable rounded to N decimal digits (netCDF's ``least_significant_digit``, whic
 zlib pack it several times tighter): for the surface gaps of many gels, which the
 analysis compares with a 1 L0 contact gap, two digits are plenty.  ``--clip NAME=MAX``
 stores values above MAX as MAX: in a colony most pairs of gels are far apart, their gaps
-say only "not in contact", and clipped they cost almost nothing.  Each file records
-``compacted_every`` and ``compacted_from`` in its attributes.
+say only "not in contact", and clipped they cost almost nothing.  ``--since T`` keeps
+the records from time T on only: for runs whose question starts late (issue 29, item 6
+reads a light switched on at 6000 T0 over the 2000 T0 before it and the span after it).
+Each file records ``compacted_every``, ``compacted_from`` and, with ``--since``,
+``compacted_since`` in its attributes.
 
     python -m studies.compact_results SRC_DIR DST_DIR [--every 2] [--keep centroid ...]
-        [--digits surface_gap=2] [--clip surface_gap=4]
+        [--digits surface_gap=2] [--clip surface_gap=4] [--since T]
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from chemotaxis.output import write_dataset
 
 
 def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None,
-                    clip=None) -> Path:
+                    clip=None, since=None) -> Path:
     with xr.open_dataset(src) as ds:
         if keep:
             missing = sorted(set(keep) - set(ds.data_vars))
@@ -41,12 +44,19 @@ def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None,
                 raise SystemExit(f"--keep: {src.name} has no variable(s) {missing}; it has "
                                  f"{sorted(ds.data_vars)}")
             ds = ds[list(keep)]
+        if since is not None:
+            if not ds.time.values[-1] >= since:
+                raise SystemExit(f"--since: {src.name} ends at {float(ds.time[-1]):g}, "
+                                 f"before {since:g}; allowed a time <= its end")
+            ds = ds.isel(time=ds.time.values >= since)
         small = ds.isel(time=slice(0, None, every)).load()
     for name, var in small.data_vars.items():
         if var.dtype == np.float64:
             small[name] = var.astype(np.float32)
             small[name].attrs.update(var.attrs)
     small.attrs.update({"compacted_every": int(every), "compacted_from": str(src.name)})
+    if since is not None:
+        small.attrs["compacted_since"] = float(since)
     digits, clip = dict(digits or {}), dict(clip or {})
     for option, names in (("--digits", digits), ("--clip", clip)):
         missing = sorted(set(names) - set(small.data_vars))
@@ -64,7 +74,7 @@ def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None,
 
 
 def compact_folder(src_dir, dst_dir, every: int = 2, keep=None, digits=None,
-                   clip=None) -> list[Path]:
+                   clip=None, since=None) -> list[Path]:
     src_dir, dst_dir = Path(src_dir), Path(dst_dir)
     manifest = json.loads((src_dir / "manifest.json").read_text())
     dst_dir.mkdir(parents=True, exist_ok=True)
@@ -73,7 +83,7 @@ def compact_folder(src_dir, dst_dir, every: int = 2, keep=None, digits=None,
         if entry.get("state") != "done":
             continue
         written.append(compact_replica(src_dir / entry["file"], dst_dir / entry["file"], every,
-                                       keep, digits, clip))
+                                       keep, digits, clip, since))
     shutil.copyfile(src_dir / "manifest.json", dst_dir / "manifest.json")
     return written
 
@@ -89,7 +99,11 @@ def main(argv=None):
                     help="store NAME rounded to N decimal digits (N from 0 to 7)")
     ap.add_argument("--clip", nargs="+", default=[], metavar="NAME=MAX",
                     help="store values of NAME above MAX as MAX")
+    ap.add_argument("--since", type=float, default=None, metavar="T",
+                    help="keep only the records from time T on")
     args = ap.parse_args(argv)
+    if args.since is not None and not np.isfinite(args.since):
+        ap.error(f"--since: got {args.since}, allowed a finite time")
     if args.every < 1:
         ap.error(f"--every: got {args.every}, allowed an integer >= 1")
     digits, clip = {}, {}
@@ -106,7 +120,7 @@ def main(argv=None):
             ap.error(f"--clip: got {item!r}, allowed NAME=MAX with MAX a number")
         if not name or not np.isfinite(clip[name]):
             ap.error(f"--clip: got {item!r}, allowed NAME=MAX with MAX a finite number")
-    files = compact_folder(args.src, args.dst, args.every, args.keep, digits, clip)
+    files = compact_folder(args.src, args.dst, args.every, args.keep, digits, clip, args.since)
     size = sum(f.stat().st_size for f in files)
     print(f"{len(files)} replicas -> {args.dst} ({size / 1e6:.1f} MB)")
 

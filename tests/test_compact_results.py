@@ -67,3 +67,16 @@ def test_clip_stores_large_values_as_the_bound(ensemble, tmp_path):
     assert small.mean_v.attrs["clipped_at"] == 0.5
     with pytest.raises(SystemExit):
         main([str(src), str(tmp_path / "other"), "--clip", "mean_v=big"])
+
+
+def test_since_keeps_the_records_from_that_time_on(ensemble, tmp_path):
+    from studies.compact_results import main
+    src, ds = ensemble
+    [out] = compact_folder(src, tmp_path / "small", every=2, since=4.0)
+    small = xr.open_dataset(out)
+    np.testing.assert_array_equal(small.time.values, ds.time.values[ds.time.values >= 4.0][::2])
+    assert small.time.values[0] == 4.0 and small.attrs["compacted_since"] == 4.0
+    with pytest.raises(SystemExit, match="--since.*ends at 10"):
+        compact_folder(src, tmp_path / "other", every=1, since=11.0)
+    with pytest.raises(SystemExit):
+        main([str(src), str(tmp_path / "third"), "--since", "nan"])
