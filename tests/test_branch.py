@@ -138,3 +138,21 @@ def test_branching_from_a_folder_that_is_not_an_ensemble_is_refused(tmp_path):
         run_ensemble(SCENE, "0:1", tmp_path / "e", overrides=LIGHT, t_end=3.0, workers=1,
                      progress=False, branch_from=tmp_path / "nothing")
     assert err.value.name == "--branch-from" and "manifest.json" in str(err.value)
+
+
+def test_the_light_calibration_branches_and_a_faint_light_leaves_the_dark_run(dark_state,
+                                                                              tmp_path):
+    """studies.light_calibration: a light of 1e-12 from t_b changes mean v by round-off
+    only against the dark run continued; 3e-2 lowers it (bromide inhibits the catalyst)."""
+    from studies.light_calibration import calibrate
+
+    dark_file = dark_state.with_name(dark_state.name.replace(".final.checkpoint", ""))
+    cont, _ = run_scene(SCENE, seed=2, out=tmp_path / "cont.nc", t_end=3.0)
+    faint = calibrate(dark_file, SCENE, 2, [], 1e-12, [0], 1.5, tmp_path)
+    assert faint["t_b"] == 1.5 and faint["lit"].shape == (1,)
+    with xr.open_dataset(tmp_path / f"{SCENE}-seed0002-phi1e-12.nc") as lit:
+        np.testing.assert_allclose(lit.mean_v.values, cont.mean_v.values, rtol=1e-9)
+        assert lit.attrs["branched_from"].endswith("at t = 1.5")
+    calibrate(dark_file, SCENE, 2, [], 3e-2, [0], 1.5, tmp_path)
+    with xr.open_dataset(tmp_path / f"{SCENE}-seed0002-phi0.03.nc") as bright:
+        assert bright.mean_v.values[-1, 0] < cont.mean_v.values[-1, 0] - 1e-6

@@ -18,6 +18,8 @@ from gels.light import MaskLight, MovingStripe, SwitchedLight, UniformLight
 #: the small square of the bit test: 4^3-element gels on a 2 L0 grid (22 x 22 x 7 cells)
 SMALL = ["gel.shape=[5,5,5]", "box.h=2.0"]
 LIGHT_SCENES = ("four-square-random-phase-light-one-gel", "four-square-random-phase-light-half")
+N8_LIGHT_SCENES = ("four-square-random-phase-n8-light-one-gel",
+                   "four-square-random-phase-n8-light-half")
 
 
 # -- the switch itself ------------------------------------------------------------------
@@ -56,14 +58,17 @@ def test_a_window_that_is_not_one_is_refused_naming_its_key(args, name):
     assert err.value.name == name
 
 
-def test_the_half_floor_mask_lights_exactly_x_below_22():
-    _, scene, _ = load_scene("four-square-random-phase-light-half")
+@pytest.mark.parametrize("name, half", [("four-square-random-phase-light-half", 22.0),
+                                        ("four-square-random-phase-n8-light-half", 26.0)])
+def test_the_half_floor_mask_lights_exactly_the_half_x_below_the_middle(name, half):
+    _, scene, _ = load_scene(name)
+    assert scene["box"]["size"][0] == 2 * half
     table = {k: v for k, v in scene["light"].items() if k not in ("kind", "t_on")}
     mask = MaskLight.from_shapes(**table)
-    x = np.array([0.01, 10.0, 21.999, 22.0, 22.001, 43.99])
+    x = np.array([0.01, 10.0, half - 1e-3, half, half + 1e-3, 2 * half - 0.01])
     centroids = np.column_stack([x, np.full(6, 20.0), np.zeros(6)])
     lit = mask.evaluate(centroids, 0.0, np.zeros(6))
-    np.testing.assert_array_equal(lit > 0, x < 22.0)
+    np.testing.assert_array_equal(lit > 0, x < half)
     assert lit.max() == scene["light"]["intensity"]
 
 
@@ -177,13 +182,20 @@ def test_a_lone_gels_light_has_no_gels_key_but_a_switch():
 
 
 # -- the shipped light scenes ---------------------------------------------------------------
-@pytest.mark.parametrize("name", LIGHT_SCENES)
-def test_the_light_scenes_are_the_dark_square_with_a_light_from_6000(name):
+@pytest.mark.parametrize("name, dark_name, t_on, t_end, stops", [
+    *[(n, "four-square-random-phase", 6000.0, 10000.0, 2e-2) for n in LIGHT_SCENES],
+    *[(n, "four-square-random-phase-n8", 4000.0, 7000.0, 5e-2) for n in N8_LIGHT_SCENES]])
+def test_the_light_scenes_are_the_dark_square_with_a_light_from_t_on(name, dark_name, t_on,
+                                                                     t_end, stops):
+    """Every key but the light, the title and the end time is the dark scene's (so a lit
+    ensemble can branch from the dark one at t_on), at an intensity that stops a gel of
+    that square (the TOML comments give the measurements)."""
     assert name in list_scenes()
-    dark = tomllib.loads(load_scene_text("four-square-random-phase")[1])
+    dark = tomllib.loads(load_scene_text(dark_name)[1])
     lit = tomllib.loads(load_scene_text(name)[1])
     light = lit.pop("light")
     assert lit.pop("title") != dark.pop("title")
+    assert lit["run"].pop("t_end") == t_end
+    dark["run"].pop("t_end")  # (a run's end is not part of its trajectory)
     assert lit == dark  # every other key as in the dark scene
-    assert light["t_on"] == 6000.0 and lit["run"]["t_end"] == 10000.0
-    assert light["intensity"] >= 2e-2  # what stops a gel of this square (the TOML comment)
+    assert light["t_on"] == t_on and light["intensity"] >= stops
