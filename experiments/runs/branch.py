@@ -8,7 +8,8 @@ it: the same seed and the same scene as run (every key, every override), except 
 ``title`` and ``description`` may differ too).  Before
 ``t_on`` a switched light is dark, and a dark light changes no bit of a run
 (``tests/test_light_switch.py``); after ``t_b`` both runs step the same state the same way.
-Any other difference is refused, naming it.
+Any other difference is refused, naming it.  With no difference at all the branch is a
+copy of A that runs on in another file.
 
 Issue 29, item 6 lights a gel of a turning square from 6000 T0: branched from the dark
 ensemble at 6000 T0, each lit replica of 10^4 T0 runs 4000 T0 instead of 10^4.
