@@ -89,7 +89,7 @@ def summary(names, results) -> str:
         counts = answer_counts(resp.values())
         ccw, cw, p = direction_split(resp.values())
         lines.append(f"| {name} | " + " | ".join(str(counts[a]) for a in ANSWERS)
-                     + f" | {ccw} / {cw} ({p:.3g}) |")
+                     + f" | {ccw} / {cw} ({'-' if ccw + cw == 0 else f'{p:.3g}'}) |")
     for name, lit in zip(names[1:], by_folder[1:]):
         n, halted_lit, halted_dark, lit_only, dark_only, p = paired_test(by_folder[0], lit)
         lines.append(f"\n{name} against {names[0]}, the {n} rings that turned before the "
