@@ -79,6 +79,14 @@ def test_a_branch_the_light_alone_does_not_explain_is_refused_naming_the_differe
     assert not checkpoint_path(tmp_path / "b.nc").exists()
 
 
+def test_a_branch_that_would_end_before_its_start_is_refused(dark_state, tmp_path):
+    name, scene = _as_run(LIGHT, 1.0)
+    with pytest.raises(ParameterError) as err:
+        branch_checkpoint(dark_state, name, scene, 2, tmp_path / "b.nc")
+    assert err.value.name == "--t-end" and "a time >= 1.5" in str(err.value)
+    assert not checkpoint_path(tmp_path / "b.nc").exists()
+
+
 def test_the_rules_of_a_branch_cover_seed_labels_and_a_light_the_source_already_had():
     """Another title or description changes no bit: allowed (the shipped light scenes
     have their own titles); another seed, or a light the source had, is not."""

@@ -82,6 +82,10 @@ def branch_checkpoint(source, name: str, scene: dict, seed: int, out) -> Path:
             f"a saved state of a run that the run of {name!r} (seed {seed}) repeats bit for "
             f"bit up to t = {world.time:g}: the same seed and scene, except a [light] switched "
             f"on at t_on >= {world.time:g} (differs: " + "; ".join(problems) + ")")
+    t_end = float(scene.get("run", {}).get("t_end", 100.0))
+    if t_end < world.time - TOLERANCE:
+        raise ParameterError("--t-end", t_end, f"a time >= {world.time:g}, the time of the "
+                             f"state it branches from ({source})")
     lit, _ = build_world(scene, seed)
     for gel, like in zip(world.gels, lit.gels):
         gel.chemistry.set_light(like.chemistry.light)
