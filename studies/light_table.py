@@ -15,6 +15,13 @@ the dark one, seed by seed: the runs are paired (the same seed, the same run up 
 disagree::
 
     python -m studies.light_table DARK LIT [LIT ...] --t-on 6000
+
+``--and T_ON DARK LIT [LIT ...]`` (repeatable) adds another set of the same lights, on
+other rings (another gel size, lit at its own time): its tables follow, and then the
+paired test pooled over every set, the k-th lit folder of each set with the k-th of the
+first (the seeds are distinct rings, so their pairs add)::
+
+    python -m studies.light_table DARK6 ONE6 HALF6 --t-on 6000 --and 4000 DARK8 ONE8 HALF8
 """
 
 from __future__ import annotations
@@ -98,22 +105,67 @@ def summary(names, results) -> str:
     return "\n".join(lines)
 
 
+def pooled(sets) -> str:
+    """The paired test over every set of ``(names, results)``, the k-th lit folder of each
+    set together: the discordant pairs add, and McNemar's exact test reads their sum."""
+    lines = [f"Pooled over {len(sets)} sets of rings:"]
+    for k in range(1, min(len(names) for names, _ in sets)):
+        n = lit_h = dark_h = lit_only = dark_only = 0
+        for names, results in sets:
+            seeds = common_seeds(results)
+            dark = {s: results[0][s][0] for s in seeds}
+            lit = {s: results[k][s][0] for s in seeds}
+            a, b, c, d, e, _ = paired_test(dark, lit)
+            n, lit_h, dark_h, lit_only, dark_only = (n + a, lit_h + b, dark_h + c,
+                                                     lit_only + d, dark_only + e)
+        m = lit_only + dark_only
+        p = float(stats.binomtest(lit_only, m).pvalue) if m else 1.0
+        lit_names = " + ".join(names[k] for names, _ in sets)
+        lines.append(f"- {lit_names}: the {n} rings that turned before the light: stopped or "
+                     f"slowed {lit_h} lit, {dark_h} dark; {lit_only} seeds only lit, "
+                     f"{dark_only} only dark, McNemar exact p = {p:.3g}")
+    return "\n".join(lines)
+
+
+def _one_set(folders, t_on, before, settle):
+    names = [Path(f).name for f in folders]
+    results = [folder_responses(f, t_on, before, settle) for f in folders]
+    print(f"## The light from t = {t_on:g} T0: turn rates in rad per 1000 T0, before over "
+          f"the {before:g} T0 before it, after from {settle:g} T0 after it to the end\n")
+    print(seed_rows(names, results))
+    print()
+    print(summary(names, results))
+    return names, results
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", help="the dark ensemble, then the lit ones")
     ap.add_argument("--t-on", type=float, required=True, help="when the light goes on (T0)")
+    ap.add_argument("--and", dest="more", action="append", nargs="+", default=[],
+                    metavar="T_ON DARK LIT", help="another set of rings: its light's t_on, "
+                    "its dark ensemble and its lit ones, in the first set's order")
     ap.add_argument("--before", type=float, default=BEFORE)
     ap.add_argument("--settle", type=float, default=SETTLE)
     args = ap.parse_args(argv)
     if len(args.folders) < 2:
         ap.error("give the dark ensemble and at least one lit one")
-    names = [Path(f).name for f in args.folders]
-    results = [folder_responses(f, args.t_on, args.before, args.settle) for f in args.folders]
-    print(f"## The light from t = {args.t_on:g} T0: turn rates in rad per 1000 T0, before over "
-          f"the {args.before:g} T0 before it, after from {args.settle:g} T0 after it to the end\n")
-    print(seed_rows(names, results))
-    print()
-    print(summary(names, results))
+    sets = [(args.t_on, args.folders)]
+    for more in args.more:
+        try:
+            t_on = float(more[0])
+        except ValueError:
+            ap.error(f"--and: got {more[0]!r} first, allowed the set's t_on (a time in T0)")
+        if len(more) != len(args.folders) + 1:
+            ap.error(f"--and: got {len(more) - 1} folders, allowed {len(args.folders)} (a dark "
+                     "ensemble and the lit ones in the first set's order)")
+        sets.append((t_on, more[1:]))
+    done = []
+    for t_on, folders in sets:
+        done.append(_one_set(folders, t_on, args.before, args.settle))
+        print()
+    if len(done) > 1:
+        print(pooled(done))
 
 
 if __name__ == "__main__":

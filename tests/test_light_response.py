@@ -70,3 +70,28 @@ def test_counts_and_the_table_of_a_dark_and_a_lit_folder(tmp_path, capsys):
     assert "McNemar exact p = 0.5" in text
     counts = answer_counts([light_response(_ring(0.3, 0.0), T_ON)])
     assert counts["stopped"] == 1 and sum(counts.values()) == 1
+
+
+def test_two_sets_of_rings_pool_their_pairs(tmp_path, capsys):
+    """A second set lit at another time (here 4000 T0): its own table, then the pairs of
+    both sets together; 2 + 2 rings stopped lit, none dark: McNemar p = 2 / 2^4."""
+    folders = {}
+    for name, t_on, afters in (("dark", T_ON, (0.3, -0.3)), ("lit", T_ON, (0.0, 0.0)),
+                               ("dark8", 4000.0, (0.3, 0.3)), ("lit8", 4000.0, (0.0, 0.0))):
+        folders[name] = tmp_path / name
+        folders[name].mkdir()
+        for seed, after in enumerate(afters):
+            ring = _ring(0.3, after, seed=seed)
+            if t_on != T_ON:  # the same ring, its light 2000 T0 earlier
+                ring = _ring(0.3, after, t_end=8000.0, seed=seed).assign_coords(
+                    time=lambda d: d.time - 2000.0).sel(time=slice(0, None))
+            ring.to_netcdf(folders[name] / f"ring-seed{seed:04d}.nc")
+    main([str(folders["dark"]), str(folders["lit"]), "--t-on", str(T_ON),
+          "--and", "4000", str(folders["dark8"]), str(folders["lit8"])])
+    text = capsys.readouterr().out
+    assert "## The light from t = 4000 T0" in text
+    assert ("- lit + lit8: the 4 rings that turned before the light: stopped or slowed 4 lit, "
+            "0 dark; 4 seeds only lit, 0 only dark, McNemar exact p = 0.125") in text
+    with pytest.raises(SystemExit):
+        main([str(folders["dark"]), str(folders["lit"]), "--t-on", str(T_ON),
+              "--and", "4000", str(folders["dark8"])])
