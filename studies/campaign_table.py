@@ -23,12 +23,19 @@ against the open box): counts with Wilson intervals, Fisher's exact test per cla
 chirality split of each with its binomial test.  ``--need N`` (default 30) prints, per
 folder, which seeds are not settled and whether the campaign may stop (item 3).
 
+``--extended-by DIR`` (repeatable) reads each folder through the extensions among the
+DIRs that ran its scene (:mod:`analysis.extensions`): item 3 runs its unsettled seeds on in
+a branch folder of their own, whose replicas replace those seeds' shorter ones after a check
+that they are the same runs carried further.  An extension that matches no folder given is
+an error.
+
 ``--compare A B`` compares two ensembles of the same seeds instead (item 2: A the larger dt):
 the classes seed by seed, the means of R, touching fraction and frequency with their spread,
 and the decision rule.  Thresholds of the rule can be changed by name (``--window``,
 ``--assembled-fraction``, ...); the defaults are the issue's.  Reads datasets only.
 
     python -m studies.campaign_table FOLDER [FOLDER ...] [--figures DIR] [--no-timeline]
+    python -m studies.campaign_table FOLDER --extended-by LATER [--extended-by LATEST]
     python -m studies.campaign_table --compare FOLDER_A FOLDER_B
     python -m studies.campaign_table --versus WALLS OPEN
 """
@@ -41,9 +48,10 @@ from pathlib import Path
 from analysis.assembly import AssemblyRule, cycle_clusters, make_rule
 from analysis.campaign import (SETTLE_LAG, SETTLED_NEEDED, TIMELINE_FIRST, TIMELINE_STEP,
                                class_timeline, compare_ensembles, comparison_text, contrast_text,
-                               extension_text, load_replicas,
-                               plot_class_timeline, seed_results, seed_table, summary_text,
-                               timeline_text)
+                               extension_text, plot_class_timeline, seed_results, seed_table,
+                               summary_text, timeline_text)
+from analysis.extensions import load_extended, same_scene
+from gel_errors import ParameterError
 
 OLD_RING_WINDOW = 2000.0    # the ring timeline's window (analysis.ring_timeline.WINDOW)
 OLD_CLOSED_WINDOW = 1000.0  # the screen table's window as run for results/four-gel-n8
@@ -72,17 +80,18 @@ def rule_clusters(ds) -> str:
 
 def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline: bool = True,
                   figures=None, first: float = TIMELINE_FIRST, step: float = TIMELINE_STEP,
-                  old: bool = True, need: int = SETTLED_NEEDED) -> str:
-    replicas = load_replicas(folder)
+                  old: bool = True, need: int = SETTLED_NEEDED, extensions=()) -> str:
+    replicas, notes = load_extended(folder, extensions)
     results = seed_results(replicas, rule, lag)
     cells = {seed: old_rules(ds) for seed, ds in replicas} if old else {}
     for seed, ds in replicas:
         cells.setdefault(seed, {})["rule: clusters"] = rule_clusters(ds)
     name = Path(folder).name
     t_end = max(float(ds["time"].values[-1]) for _, ds in replicas)
-    parts = [f"## {name}: {len(replicas)} replica(s), up to {t_end:.0f} T0", "",
-             seed_table(results, cells), "", summary_text(results), "",
-             "extension (item 3): " + extension_text(results, need)]
+    parts = [f"## {name}: {len(replicas)} replica(s), up to {t_end:.0f} T0", ""]
+    parts += [f"- {note}" for note in notes] + ([""] if notes else [])
+    parts += [seed_table(results, cells), "", summary_text(results), "",
+              "extension (item 3): " + extension_text(results, need)]
     if timeline:
         ends, rows = class_timeline(replicas, rule, first, step)
         parts += ["", timeline_text(ends, rows)]
@@ -109,29 +118,36 @@ def main(argv=None):
     ap.add_argument("--no-timeline", action="store_true")
     ap.add_argument("--no-old", action="store_true", help="leave out the old rules' columns")
     ap.add_argument("--figures", default=None, help="folder for the classes-against-time figures")
+    ap.add_argument("--extended-by", action="append", default=[], metavar="DIR",
+                    help="a folder that runs some seeds of a FOLDER further (repeatable)")
     defaults = AssemblyRule()
     for name in AssemblyRule.names():
         ap.add_argument("--" + name.replace("_", "-"), type=type(getattr(defaults, name)),
                         default=getattr(defaults, name))
     args = ap.parse_args(argv)
     rule = make_rule(**{name: getattr(args, name) for name in AssemblyRule.names()})
-    if args.compare:
-        a, b = args.compare
-        ra = seed_results(load_replicas(a), rule, args.lag)
-        rb = seed_results(load_replicas(b), rule, args.lag)
-        print(comparison_text(compare_ensembles(ra, rb), (Path(a).name, Path(b).name)))
-        return
-    if args.versus:
-        a, b = args.versus
-        ra = seed_results(load_replicas(a), rule, args.lag)
-        rb = seed_results(load_replicas(b), rule, args.lag)
-        print(contrast_text(ra, rb, (Path(a).name, Path(b).name)))
-        return
-    if not args.folders:
+    pair = args.compare or args.versus
+    folders = list(pair or args.folders)
+    if not folders:
         ap.error("give at least one FOLDER, or --compare A B, or --versus A B")
-    for folder in args.folders:
+    for ext in args.extended_by:
+        if not any(same_scene(folder, ext) for folder in folders):
+            raise ParameterError("extended_by", ext,
+                                 "a folder that ran the scene and overrides of one of "
+                                 f"{[str(f) for f in folders]}")
+    if pair:
+        a, b = pair
+        ra, rb = (seed_results(load_extended(f, args.extended_by)[0], rule, args.lag)
+                  for f in pair)
+        names = (Path(a).name, Path(b).name)
+        text = (comparison_text(compare_ensembles(ra, rb), names) if args.compare
+                else contrast_text(ra, rb, names))
+        print(text)
+        return
+    for folder in folders:
         print(folder_report(folder, rule, args.lag, not args.no_timeline, args.figures,
-                            args.first, args.step, not args.no_old, args.need))
+                            args.first, args.step, not args.no_old, args.need,
+                            args.extended_by))
         print()
 
 

@@ -12,7 +12,7 @@ from analysis.assembly import AssemblyVerdict
 from analysis.campaign import (SeedResult, chirality_split, class_timeline, compare_ensembles,
                                comparison_text, folder_replicas, frequency_ratio, group_counts,
                                load_replicas, means_agree, mean_and_spread, seed_result,
-                               summary_text, timeline_ends, timeline_text)
+                               seed_results, summary_text, timeline_ends, timeline_text)
 from gel_errors import ParameterError
 from tests.test_analysis_assembly import _square, _steady
 
@@ -227,3 +227,62 @@ def test_two_scenes_are_contrasted_with_fishers_exact_test():
     assert p == pytest.approx(sum(h(k) for k in (0, 1, 2, 10, 11, 12)), rel=1e-9)
     assert c["chirality"][0][:2] == (0, 10) and c["chirality"][0][2] == pytest.approx(2 / 1024)
     assert "| pinwheel | 10 of 16 " in contrast_text(walls, open_box, ("walls", "open"))
+
+
+def _late_turn(t):
+    """Still until t = 2500, then turning by 0.5 rad per 1000 T0."""
+    return np.where(t > 2500.0, 5e-4 * (t - 2500.0), 0.0)
+
+
+def _folder(path, seeds, t_end, scene="x", theta=_late_turn):
+    path.mkdir()
+    entries = {}
+    for seed in seeds:
+        ds = _square(theta, t_end=t_end)
+        ds.attrs["seed"] = seed
+        ds.to_netcdf(path / f"x-seed{seed:04d}.nc")
+        entries[str(seed)] = {"state": "done", "file": f"x-seed{seed:04d}.nc"}
+    (path / "manifest.json").write_text(json.dumps(
+        {"scene": scene, "overrides": [], "scene_toml": "", "seeds": entries}))
+    return path
+
+
+def test_an_extension_replaces_the_seeds_it_runs_further_and_nothing_else(tmp_path):
+    from analysis.extensions import extend_replicas, load_extended
+    base = _folder(tmp_path / "base", [0, 1], 3000.0)
+    later = _folder(tmp_path / "later", [1], 5000.0)
+    replicas, notes = load_extended(base, [later])
+    ends = {seed: float(ds["time"].values[-1]) for seed, ds in replicas}
+    assert ends == {0: 3000.0, 1: 5000.0}
+    assert notes == ["seeds 1 extended to 5000 T0 by later"]
+    results = {r.seed: r for r in seed_results(replicas)}
+    assert results[0].end.cls != "pinwheel" and results[1].end.cls == "pinwheel"
+    # another scene's folder is not an extension of this one
+    other = _folder(tmp_path / "other", [1], 5000.0, scene="y")
+    assert load_extended(base, [other])[1] == []
+    short = load_replicas(base)
+    # a different run, a seed the base lacks, an end no later, unmatched records: refused
+    turned = [(1, _square(_steady(0.7), t_end=5000.0))]
+    with pytest.raises(ParameterError, match="'mean_v'|'centroid'"):
+        extend_replicas(short, turned)
+    with pytest.raises(ParameterError, match="a seed the base holds"):
+        extend_replicas(short, [(7, _square(_late_turn, t_end=5000.0))])
+    with pytest.raises(ParameterError, match="ends after"):
+        extend_replicas(short, short[:1])
+    sparse = [(1, _square(_late_turn, t_end=5000.0).isel(time=slice(None, None, 3)))]
+    with pytest.raises(ParameterError, match="every record time"):
+        extend_replicas(short, sparse)
+
+
+def test_the_study_reads_a_folder_through_its_extension(tmp_path, capsys):
+    from studies.campaign_table import main
+    base = _folder(tmp_path / "base", [0, 1], 3000.0)
+    later = _folder(tmp_path / "later", [1], 5000.0)
+    main([str(base), "--extended-by", str(later), "--no-timeline"])
+    out = capsys.readouterr().out
+    assert "- seeds 1 extended to 5000 T0 by later" in out
+    assert "| 1 | pinwheel |" in out and "up to 5000 T0" in out
+    main(["--versus", str(base), str(base), "--extended-by", str(later)])
+    assert "| pinwheel | 1 of 2 " in capsys.readouterr().out
+    with pytest.raises(ParameterError, match="extended_by"):
+        main([str(base), "--extended-by", str(_folder(tmp_path / "y", [1], 5000.0, scene="y"))])
