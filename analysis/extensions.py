@@ -13,8 +13,9 @@ seed's replica of the base, after a check that it *is* that replica run further.
 * be a seed the base holds,
 * end later than the base's replica,
 * hold every one of the base replica's record times, and, at those times, the same values
-  of every variable both record (exactly: copies compacted the same way from the same bits
-  are equal).
+  of every variable on that clock that both record (exactly: copies compacted the same way
+  from the same bits are equal; the floor snapshots, on a clock of their own, are not
+  compared).
 
 Anything else is refused with a :class:`gel_errors.ParameterError` naming the seed and what
 differs.  :func:`same_scene` says whether two ensemble folders ran the same scene and
@@ -64,6 +65,8 @@ def _check_extends(seed: int, base: xr.Dataset, longer: xr.Dataset) -> None:
                              "a replica that holds every record time of the base's "
                              "(compact both the same way)")
     for name in sorted(set(base.data_vars) & set(longer.data_vars)):
+        if "time" not in base[name].dims or "time" not in longer[name].dims:
+            continue  # snapshots and the like: not on the record's clock
         head = longer[name].isel(time=index).values
         if not np.array_equal(head, base[name].values, equal_nan=True):
             raise ParameterError("extended_by", f"seed {seed}",

@@ -261,6 +261,13 @@ def test_an_extension_replaces_the_seeds_it_runs_further_and_nothing_else(tmp_pa
     other = _folder(tmp_path / "other", [1], 5000.0, scene="y")
     assert load_extended(base, [other])[1] == []
     short = load_replicas(base)
+    # a variable on another clock (the floor snapshots) is not compared
+    snap = [(s, ds.assign(floor=(("snap_time", "x"), np.full((len(ds.time) // 100, 2), s))))
+            for s, ds in short]
+    longer = load_replicas(later)[0][1]
+    merged, seeds = extend_replicas(snap, [(1, longer.assign(
+        floor=(("snap_time", "x"), np.zeros((len(longer.time) // 100, 2)))))])
+    assert seeds == [1] and float(merged[1][1]["time"][-1]) == 5000.0
     # a different run, a seed the base lacks, an end no later, unmatched records: refused
     turned = [(1, _square(_steady(0.7), t_end=5000.0))]
     with pytest.raises(ParameterError, match="'mean_v'|'centroid'"):
