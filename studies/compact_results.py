@@ -16,7 +16,8 @@ say only "not in contact", and clipped they cost almost nothing.  ``--since T`` 
 the records from time T on only: for runs whose question starts late (issue 29, item 6
 reads a light switched on at 6000 T0 over the 2000 T0 before it and the span after it).
 Each file records ``compacted_every``, ``compacted_from`` and, with ``--since``,
-``compacted_since`` in its attributes.
+``compacted_since`` in its attributes; a compact copy compacted again records its cadence
+against the original record (the product of the two) and the original file's name.
 
     python -m studies.compact_results SRC_DIR DST_DIR [--every 2] [--keep centroid ...]
         [--digits surface_gap=2] [--clip surface_gap=4] [--since T]
@@ -50,11 +51,15 @@ def compact_replica(src: Path, dst: Path, every: int, keep=None, digits=None,
                                  f"before {since:g}; allowed a time <= its end")
             ds = ds.isel(time=ds.time.values >= since)
         small = ds.isel(time=slice(0, None, every)).load()
+        # a compact copy compacted again keeps its provenance: the cadence relative to the
+        # original record, and the original file's name
+        every_total = int(every) * int(ds.attrs.get("compacted_every", 1))
+        origin = str(ds.attrs.get("compacted_from", src.name))
     for name, var in small.data_vars.items():
         if var.dtype == np.float64:
             small[name] = var.astype(np.float32)
             small[name].attrs.update(var.attrs)
-    small.attrs.update({"compacted_every": int(every), "compacted_from": str(src.name)})
+    small.attrs.update({"compacted_every": every_total, "compacted_from": origin})
     if since is not None:
         small.attrs["compacted_since"] = float(since)
     digits, clip = dict(digits or {}), dict(clip or {})

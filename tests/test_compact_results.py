@@ -80,3 +80,13 @@ def test_since_keeps_the_records_from_that_time_on(ensemble, tmp_path):
         compact_folder(src, tmp_path / "other", every=1, since=11.0)
     with pytest.raises(SystemExit):
         main([str(src), str(tmp_path / "third"), "--since", "nan"])
+
+
+def test_a_compact_copy_compacted_again_keeps_its_provenance(ensemble, tmp_path):
+    src, ds = ensemble
+    compact_folder(src, tmp_path / "small", every=2)
+    [out] = compact_folder(tmp_path / "small", tmp_path / "smaller", every=3)
+    small = xr.open_dataset(out)
+    np.testing.assert_array_equal(small.time.values, ds.time.values[::6])
+    assert small.attrs["compacted_every"] == 6
+    assert small.attrs["compacted_from"] == "a-seed0000.nc"
