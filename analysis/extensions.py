@@ -12,10 +12,16 @@ seed's replica of the base, after a check that it *is* that replica run further.
 
 * be a seed the base holds,
 * end later than the base's replica,
-* hold every one of the base replica's record times, and, at those times, the same values
-  of every variable on that clock that both record (exactly: copies compacted the same way
-  from the same bits are equal; the floor snapshots, on a clock of their own, are not
-  compared).
+* hold every one of the base replica's record times from its own first record on, and, at
+  those times, the same values of every variable on that clock that both record (exactly:
+  copies compacted the same way from the same bits are equal; the floor snapshots, on a
+  clock of their own, are not compared).
+
+An extension may begin later than t = 0 (a compact copy made with
+``studies.compact_results --since T``, to keep only what the base does not hold): its first
+record must then fall within the base's records, at one of the base's record times, and
+the base's records before it are put in front, so the replica read is the whole run.  The
+records both hold (at least the first) are compared as above.
 
 Anything else is refused with a :class:`gel_errors.ParameterError` naming the seed and what
 differs.  :func:`same_scene` says whether two ensemble folders ran the same scene and
@@ -52,21 +58,34 @@ def same_scene(folder_a, folder_b) -> bool:
     return all(a.get(key) == b.get(key) for key in SCENE_KEYS)
 
 
+def _on_clock(ds: xr.Dataset) -> list[str]:
+    """The data variables on the record's clock (a ``time`` dimension)."""
+    return [name for name in ds.data_vars if "time" in ds[name].dims]
+
+
 def _check_extends(seed: int, base: xr.Dataset, longer: xr.Dataset) -> None:
-    tb = base["time"].values
     tl = longer["time"].values
-    if not float(tl[-1]) > float(tb[-1]):
+    tb_all = base["time"].values
+    if not float(tl[-1]) > float(tb_all[-1]):
         raise ParameterError("extended_by", f"seed {seed}",
-                             f"a replica that ends after the base's {float(tb[-1]):g} T0 "
+                             f"a replica that ends after the base's {float(tb_all[-1]):g} T0 "
                              f"(it ends at {float(tl[-1]):g})")
+    if float(tl[0]) > float(tb_all[-1]):
+        raise ParameterError("extended_by", f"seed {seed}",
+                             f"a replica whose records begin by the base's end, "
+                             f"{float(tb_all[-1]):g} T0 (they begin at {float(tl[0]):g})")
+    if float(tl[0]) not in set(tb_all.tolist()):
+        raise ParameterError("extended_by", f"seed {seed}",
+                             f"a replica whose first record, at {float(tl[0]):g} T0, is at "
+                             "one of the base's record times (compact both the same way)")
+    base = base.isel(time=tb_all >= tl[0])
+    tb = base["time"].values
     index = np.searchsorted(tl, tb)
     if np.any(index >= tl.size) or not np.array_equal(tl[np.minimum(index, tl.size - 1)], tb):
         raise ParameterError("extended_by", f"seed {seed}",
                              "a replica that holds every record time of the base's "
                              "(compact both the same way)")
-    for name in sorted(set(base.data_vars) & set(longer.data_vars)):
-        if "time" not in base[name].dims or "time" not in longer[name].dims:
-            continue  # snapshots and the like: not on the record's clock
+    for name in sorted(set(_on_clock(base)) & set(_on_clock(longer))):
         head = longer[name].isel(time=index).values
         if not np.array_equal(head, base[name].values, equal_nan=True):
             raise ParameterError("extended_by", f"seed {seed}",
@@ -74,16 +93,37 @@ def _check_extends(seed: int, base: xr.Dataset, longer: xr.Dataset) -> None:
                                  "from the base's before the base's end")
 
 
+def _whole_run(seed: int, base: xr.Dataset, longer: xr.Dataset) -> xr.Dataset:
+    """``longer`` with the base's records before its first one put in front (itself when
+    it begins where the base begins)."""
+    head = base.isel(time=base["time"].values < longer["time"].values[0])
+    if head.sizes["time"] == 0:
+        return longer
+    names = _on_clock(longer)
+    missing = sorted(set(names) - set(head.data_vars))
+    if missing:
+        raise ParameterError("extended_by", f"seed {seed}",
+                             f"a replica that begins later than the base records only what "
+                             f"the base records (the base lacks {missing})")
+    whole = xr.concat([head[names], longer[names]], dim="time")
+    for name in longer.data_vars:
+        if name not in names:
+            whole[name] = longer[name]
+    whole.attrs = dict(longer.attrs)
+    return whole
+
+
 def extend_replicas(base, extension) -> tuple[list[tuple[int, xr.Dataset]], list[int]]:
     """(replicas, seeds extended): ``base`` with each (seed, dataset) of ``extension`` in
-    place of the same seed's replica, after the checks of the module docstring."""
+    place of the same seed's replica, after the checks of the module docstring; an
+    extension that begins later gets the base's earlier records in front."""
     merged = dict(base)
     for seed, longer in extension:
         if seed not in merged:
             raise ParameterError("extended_by", f"seed {seed}",
                                  f"a seed the base holds ({sorted(merged)})")
         _check_extends(seed, merged[seed], longer)
-        merged[seed] = longer
+        merged[seed] = _whole_run(seed, merged[seed], longer)
     return sorted(merged.items()), sorted(seed for seed, _ in extension)
 
 

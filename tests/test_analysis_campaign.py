@@ -281,6 +281,35 @@ def test_an_extension_replaces_the_seeds_it_runs_further_and_nothing_else(tmp_pa
         extend_replicas(short, sparse)
 
 
+def test_an_extension_that_begins_later_reads_as_the_whole_run(tmp_path):
+    from analysis.extensions import extend_replicas
+    short = load_replicas(_folder(tmp_path / "base", [0, 1], 3000.0))
+    full = load_replicas(_folder(tmp_path / "later", [1], 5000.0))
+    tail = [(1, full[0][1].isel(time=full[0][1]["time"].values >= 2000.0))]
+    assert float(tail[0][1]["time"][0]) == 2000.0
+    merged, seeds = extend_replicas(short, tail)
+    whole = dict(merged)[1]
+    xr_testing = pytest.importorskip("xarray.testing")
+    xr_testing.assert_identical(whole[list(full[0][1].data_vars)], full[0][1])
+    by_seed = {r.seed: r for r in seed_results(merged)}
+    assert by_seed[1] == {r.seed: r for r in seed_results(full)}[1]
+    # an extension that begins after the base's end, or between its record times: refused
+    with pytest.raises(ParameterError, match="begin by the base's end"):
+        extend_replicas(short, [(1, full[0][1].isel(time=full[0][1]["time"].values > 3000.0))])
+    late = full[0][1].isel(time=full[0][1]["time"].values >= 2000.0)
+    late = late.assign_coords(time=late["time"].values + 0.25)
+    with pytest.raises(ParameterError, match="one of the base's record times"):
+        extend_replicas(short, [(1, late)])
+    # the base's records go in front only when it records every variable the extension does
+    bare = [(seed, ds.drop_vars("mean_v")) for seed, ds in short]
+    with pytest.raises(ParameterError, match="base lacks \\['mean_v'\\]"):
+        extend_replicas(bare, tail)
+    # a different run that begins later differs at the records both hold
+    turned = _square(_steady(0.7), t_end=5000.0)
+    with pytest.raises(ParameterError, match="differs"):
+        extend_replicas(short, [(1, turned.isel(time=turned["time"].values >= 2000.0))])
+
+
 def test_the_study_reads_a_folder_through_its_extension(tmp_path, capsys):
     from studies.campaign_table import main
     base = _folder(tmp_path / "base", [0, 1], 3000.0)
