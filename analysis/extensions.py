@@ -74,7 +74,7 @@ def _check_extends(seed: int, base: xr.Dataset, longer: xr.Dataset) -> None:
         raise ParameterError("extended_by", f"seed {seed}",
                              f"a replica whose records begin by the base's end, "
                              f"{float(tb_all[-1]):g} T0 (they begin at {float(tl[0]):g})")
-    if float(tl[0]) not in set(tb_all.tolist()):
+    if not np.isin(tl[0], tb_all):
         raise ParameterError("extended_by", f"seed {seed}",
                              f"a replica whose first record, at {float(tl[0]):g} T0, is at "
                              "one of the base's record times (compact both the same way)")

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from analysis.assembly import AssemblyVerdict
 from analysis.campaign import (SeedResult, chirality_split, class_timeline, compare_ensembles,
@@ -289,8 +290,7 @@ def test_an_extension_that_begins_later_reads_as_the_whole_run(tmp_path):
     assert float(tail[0][1]["time"][0]) == 2000.0
     merged, seeds = extend_replicas(short, tail)
     whole = dict(merged)[1]
-    xr_testing = pytest.importorskip("xarray.testing")
-    xr_testing.assert_identical(whole[list(full[0][1].data_vars)], full[0][1])
+    xr.testing.assert_identical(whole[list(full[0][1].data_vars)], full[0][1])
     by_seed = {r.seed: r for r in seed_results(merged)}
     assert by_seed[1] == {r.seed: r for r in seed_results(full)}[1]
     # an extension that begins after the base's end, or between its record times: refused
