@@ -96,7 +96,7 @@ def test_a_sliding_window_sees_a_merge_once_it_holds_80_percent_of_the_cycles():
 
 # ----------------------------------------------------------------------------- a colony
 
-COLONY_BOX = (88.0, 88.0)                     # the sixteen-colony-n8 box: centre (44, 44)
+COLONY_BOX = (88.0, 88.0)                     # the 18 L0 colony box: centre (44, 44)
 SQUARES = np.array([[26.0, 26.0], [62.0, 26.0], [26.0, 62.0], [62.0, 62.0]])
 
 
