@@ -164,6 +164,78 @@ def ray_winding(points, pos_a, pos_b, tris_b, out):
         out[i] = wind
 
 
+@njit(cache=True)
+def ray_winding_binned(points, pos_a, pos_b, tris_b, out):
+    """:func:`ray_winding` with B's triangles binned by their xy boxes into a grid over
+    the points' xy extent: each point tests only the triangles of its cell, which holds
+    every triangle whose xy box holds the point, the only ones :func:`ray_winding` counts
+    (so the same integers; tested).  Linear in points plus triangles where the plain
+    function is their product (the overlap check of touching gels)."""
+    n_pts = points.shape[0]
+    n_tri = tris_b.shape[0]
+    if n_pts == 0:
+        return
+    xlo = ylo = np.inf
+    xhi = yhi = -np.inf
+    for i in range(n_pts):
+        x = pos_a[points[i], 0]
+        y = pos_a[points[i], 1]
+        xlo = min(xlo, x)
+        xhi = max(xhi, x)
+        ylo = min(ylo, y)
+        yhi = max(yhi, y)
+    if not (xhi - xlo < np.inf and yhi - ylo < np.inf):  # a coordinate not finite
+        ray_winding(points, pos_a, pos_b, tris_b, out)
+        return
+    side = math.sqrt(max((xhi - xlo) * (yhi - ylo), 1e-12) / max(1.0, 0.5 * n_tri))
+    side = max(side, 1e-6 * (1.0 + abs(xlo) + abs(ylo)))
+    nx = min(int((xhi - xlo) / side) + 1, 4096)
+    ny = min(int((yhi - ylo) / side) + 1, 4096)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    span = np.empty((n_tri, 4), dtype=np.int64)
+    for t in range(n_tri):
+        a = pos_b[tris_b[t, 0]]
+        b = pos_b[tris_b[t, 1]]
+        c = pos_b[tris_b[t, 2]]
+        i0 = int(math.floor((min(a[0], b[0], c[0]) - xlo) / side))
+        i1 = int(math.floor((max(a[0], b[0], c[0]) - xlo) / side))
+        j0 = int(math.floor((min(a[1], b[1], c[1]) - ylo) / side))
+        j1 = int(math.floor((max(a[1], b[1], c[1]) - ylo) / side))
+        # clipped into the grid at both ends: a triangle off the points' extent lands in
+        # an edge cell (a test too many, never one too few)
+        i0 = min(max(i0, 0), nx - 1)
+        j0 = min(max(j0, 0), ny - 1)
+        i1 = min(max(i1, 0), nx - 1)
+        j1 = min(max(j1, 0), ny - 1)
+        span[t, 0] = i0
+        span[t, 1] = i1
+        span[t, 2] = j0
+        span[t, 3] = j1
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                start[i * ny + j + 1] += 1
+    for k in range(nx * ny):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    cell = np.empty(start[nx * ny], dtype=np.int64)
+    for t in range(n_tri):  # ascending within every cell
+        for i in range(span[t, 0], span[t, 1] + 1):
+            for j in range(span[t, 2], span[t, 3] + 1):
+                k = i * ny + j
+                cell[fill[k]] = t
+                fill[k] += 1
+    one = np.empty(1, dtype=np.int64)
+    res = np.empty(1, dtype=np.int64)
+    for i in range(n_pts):
+        n = points[i]
+        ci = min(int((pos_a[n, 0] - xlo) / side), nx - 1)
+        cj = min(int((pos_a[n, 1] - ylo) / side), ny - 1)
+        k = ci * ny + cj
+        one[0] = n
+        ray_winding(one, pos_a, pos_b, tris_b[cell[start[k]:start[k + 1]]], res)
+        out[i] = res[0]
+
+
 def check_no_overlap(gel_positions, gel_triangles, box, step=None, time=None,
                      tolerance: float = 1e-9) -> None:
     """Stop if a node of one gel lies inside another gel or outside the box.

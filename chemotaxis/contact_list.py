@@ -10,8 +10,8 @@ search is split:
 
 * :func:`build_list`, at positions ``r0``: for every gel pair whose boxes come within
   ``R + 2 skin`` (:func:`near_gel_pairs`), and both directions, every surface node of A
-  with the triangles of B whose box is within ``R + 2 skin`` of it (the candidates,
-  ascending), and every surface node within ``r_c + skin`` of an active wall;
+  with the triangles of B whose box is within ``R + 2 skin`` of it (the candidates, the
+  nearest box first), and every surface node within ``r_c + skin`` of an active wall;
 * :func:`list_forces`, at positions ``r`` with ``|r - r0| <= skin`` for every node
   (:func:`list_valid`): each listed node against its candidates only.  A node and a
   triangle each move at most ``skin``, so their distance changes by at most ``2 skin``
@@ -143,7 +143,8 @@ def _candidates(pos_a, points, shift_a, pos_b, tri_box_b, box_b, radius, tri_shi
                     cell_tris[fill[c]] = tsel[r]
                     fill[c] += 1
     r2 = radius * radius
-    # points in surface order, each with its candidates ascending
+    near2 = np.empty(64)  # the squared box distances of one point's candidates
+    # points in surface order, each with its candidates by box distance
     for i in range(n_pts):
         n = points[i]
         inside = True
@@ -161,15 +162,30 @@ def _candidates(pos_a, points, shift_a, pos_b, tri_box_b, box_b, radius, tri_shi
         ck = min(int((pz - plo[2]) / h), dims[2] - 1)
         c = (ci * dims[1] + cj) * dims[2] + ck
         first = n_cands
+        k = 0
         for q in range(start[c], start[c + 1]):
             t = cell_tris[q]
-            if box_distance_squared(px, py, pz, tri_box_b, t) >= r2:
+            d2 = box_distance_squared(px, py, pz, tri_box_b, t)
+            if d2 >= r2:
                 continue
             if n_cands == cand_tri.shape[0]:
                 grown = np.empty(2 * n_cands + 64, dtype=np.int64)
                 grown[:n_cands] = cand_tri[:n_cands]
                 cand_tri = grown
-            cand_tri[n_cands] = tri_shift + t
+            if k == near2.shape[0]:
+                grown2 = np.empty(2 * k)
+                grown2[:k] = near2
+                near2 = grown2
+            # nearest box first (insertion; ties keep the ascending order): the evaluation
+            # then meets the closest triangle early and prunes the rest by their boxes
+            j = k
+            while j > 0 and near2[j - 1] > d2:
+                near2[j] = near2[j - 1]
+                cand_tri[first + j] = cand_tri[first + j - 1]
+                j -= 1
+            near2[j] = d2
+            cand_tri[first + j] = tri_shift + t
+            k += 1
             n_cands += 1
         if n_cands == first:
             continue
@@ -301,7 +317,7 @@ def list_forces(positions, nl, node_start, triangles, triangle_start, surface, s
     n_gels = node_start.shape[0] - 1
     boxes = np.empty((n_gels, 6))
     tri_boxes = np.empty((triangles.shape[0], 6))
-    have = np.zeros(n_gels, dtype=np.bool_)
+    have_tri = np.zeros(triangles.shape[0], dtype=np.bool_)  # boxes of candidates only
     have_box = np.zeros(n_gels, dtype=np.bool_)
     n_pairs_core = 0
     energy = 0.0
@@ -323,12 +339,6 @@ def list_forces(positions, nl, node_start, triangles, triangle_start, surface, s
         close_work += (surface_start[a + 1] - surface_start[a] + triangle_start[b + 1]
                        - triangle_start[b] + surface_start[b + 1] - surface_start[b]
                        + triangle_start[a + 1] - triangle_start[a])
-        for g in (a, b):
-            if not have[g]:
-                triangle_boxes(positions[node_start[g]:node_start[g + 1]],
-                               triangles[triangle_start[g]:triangle_start[g + 1]],
-                               tri_boxes[triangle_start[g]:triangle_start[g + 1]])
-                have[g] = True
         for side in range(2):
             gb = pairs[p, 1 - side]
             nb0 = node_start[gb]
@@ -346,6 +356,10 @@ def list_forces(positions, nl, node_start, triangles, triangle_start, surface, s
                 bwa = bwb = bwc = 0.0
                 for q in range(cand_start[e], cand_start[e + 1]):
                     t = cand_tri[q]
+                    if not have_tri[t]:
+                        _triangle_box(positions, nb0 + triangles[t, 0], nb0 + triangles[t, 1],
+                                      nb0 + triangles[t, 2], tri_boxes, t)
+                        have_tri[t] = True
                     if (px < tri_boxes[t, 0] - reach or px > tri_boxes[t, 3] + reach
                             or py < tri_boxes[t, 1] - reach or py > tri_boxes[t, 4] + reach
                             or pz < tri_boxes[t, 2] - reach or pz > tri_boxes[t, 5] + reach):
@@ -409,6 +423,18 @@ def list_forces(positions, nl, node_start, triangles, triangle_start, surface, s
     stats[1] = energy
     stats[2] = nearest
     return n_pairs_core, close_work
+
+
+@njit(cache=True, inline="always")
+def _triangle_box(positions, v0, v1, v2, out, t):
+    """The box of the triangle of nodes ``v0, v1, v2`` into ``out[t]``, as
+    :func:`chemotaxis.contact_geometry.triangle_boxes` computes it."""
+    for ax in range(3):
+        x0 = positions[v0, ax]
+        x1 = positions[v1, ax]
+        x2 = positions[v2, ax]
+        out[t, ax] = min(x0, x1, x2)
+        out[t, 3 + ax] = max(x0, x1, x2)
 
 
 @njit(cache=True, inline="always")

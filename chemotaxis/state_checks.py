@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from chemotaxis.contact_geometry import near_gel_pairs, ray_winding
+from chemotaxis.contact_geometry import near_gel_pairs, ray_winding_binned
 
 
 @njit(cache=True)
@@ -104,8 +104,8 @@ def overlap_free(positions, node_start, triangles, triangle_start, lx, ly, lz, t
         if count == 0:
             continue
         wind = np.empty(count, dtype=np.int64)
-        ray_winding(inside[:count], pa, pb,
-                     triangles[triangle_start[b]:triangle_start[b + 1]], wind)
+        ray_winding_binned(inside[:count], pa, pb,
+                           triangles[triangle_start[b]:triangle_start[b + 1]], wind)
         for i in range(count):
             if wind[i] != 0:
                 return False

@@ -7,7 +7,8 @@ simulated T0 per wall-clock minute (median and spread), the split into the world
 (gels: mechanics and chemistry; contact; exchange; solution; the rest is checks, limits
 and the budget), the mechanics passes per step (full geometry and force-only, when the
 code has both), the contact force calls per step and the mean RKC2 stages per half move.
-The load average is printed with every timing.  With the compiled move (issue 40) its
+The load average is printed with every timing, and the process's CPU time beside the
+wall time (less sensitive to a loaded machine, which takes the CPU away from a run).  With the compiled move (issue 40) its
 own mechanics passes and contact evaluations are counted in, and the line adds the share
 of implicit-contact moves, the Newton iterations per stage, the conjugate-gradient
 iterations per Newton iteration, the force jumps accepted and the neighbour-list builds
@@ -116,10 +117,13 @@ def one_run(path, span, warmup, dt=None, explicit_contact=False):
     steps0 = world.step_count
     before = _move_counts(world)
     start = time.perf_counter()
+    cpu = time.process_time()
     world.run(t_start + span)
     wall = time.perf_counter() - start
+    cpu = time.process_time() - cpu
     steps = world.step_count - steps0
     out = {"T0_per_min": 60.0 * span / wall, "ms_per_step": 1e3 * wall / steps,
+           "T0_per_cpu_min": 60.0 * span / cpu, "cpu_ms_per_step": 1e3 * cpu / steps,
            "dt": world.dt, "time": world.time, "steps": steps,
            **{f"passes_{n}": counts[n] / steps for n in PASS_METHODS},
            "contact_per_step": counts["contact"] / steps,
@@ -164,7 +168,8 @@ def describe(label, r):
                 f"builds/step {r['list_builds_per_step']:.3f}")
     return (f"{label:>8} dt {r['dt']:.4g} t {r['time']:.0f}: {r['T0_per_min']:.0f} T0/min "
             f"[{r['T0_per_min_min']:.0f}, {r['T0_per_min_max']:.0f}], {r['ms_per_step']:.2f} "
-            f"ms/step | passes/step {passes} | contact/step {r['contact_per_step']:.2f} | "
+            f"ms/step ({r['T0_per_cpu_min']:.0f} T0 per CPU minute, {r['cpu_ms_per_step']:.2f} "
+            f"CPU ms/step) | passes/step {passes} | contact/step {r['contact_per_step']:.2f} | "
             f"stages/half {r['stages_per_half']:.2f} | {parts} | load {r['load']:.2f}{move}")
 
 

@@ -12,6 +12,8 @@ an older checkout runs the same file (``PYTHONPATH=/old python studies/precision
 
     python -m studies.precision_checkpoint CKPT --dt 0.015625 --out ref.npz
     python -m studies.precision_checkpoint CKPT --dt 0.125 --out new.npz --reference ref.npz
+
+``--explicit-contact`` runs the explicit move (code with the implicit contact of issue 40).
 """
 
 from __future__ import annotations
@@ -27,8 +29,13 @@ from studies.bench_checkpoint import load_world
 from studies.work_precision import period_of
 
 
-def run(path, span, dt=None, record_every=0.25):
+def run(path, span, dt=None, record_every=0.25, explicit_contact=False):
     world = load_world(path, dt)
+    if explicit_contact:  # the move before issue 40: its stages cover the contact's rate
+        move = getattr(world.stepper, "move", None)
+        if not hasattr(move, "implicit_contact"):
+            raise SystemExit("--explicit-contact: this code's move has no implicit contact")
+        move.implicit_contact = False
     rows = []
 
     def rec(w):
@@ -60,9 +67,11 @@ def main(argv=None):
     ap.add_argument("--reference", default=None)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--label", default="")
+    ap.add_argument("--explicit-contact", action="store_true",
+                    help="the move's contact explicit (code that has the choice)")
     args = ap.parse_args(argv)
     numba.set_num_threads(args.threads)
-    r = run(args.checkpoint, args.span, args.dt)
+    r = run(args.checkpoint, args.span, args.dt, explicit_contact=args.explicit_contact)
     np.savez(args.out, **r)
     line = (f"{args.label:>8} dt {r['dt']:.5g}: {args.span:.0f} T0 in {r['wall']:.1f} s "
             f"({60 * args.span / r['wall']:.0f} T0/min), load {os.getloadavg()[0]:.2f}")

@@ -202,3 +202,31 @@ def test_gel_boxes_are_the_nodes_extent():
     for g in range(4):
         p = s["positions"][s["node_start"][g]:s["node_start"][g + 1]]
         assert (boxes[g, :3] == p.min(axis=0)).all() and (boxes[g, 3:] == p.max(axis=0)).all()
+
+
+# -- the overlap check's ray winding, binned ------------------------------------------------
+
+
+def test_the_binned_ray_winding_counts_what_the_plain_one_counts():
+    """Points around and inside a distorted gel, some on its nodes and the midpoints of its
+    edges (the tie rules): the same winding numbers, and those of the solid-angle
+    reference where a point is not on the surface."""
+    from chemotaxis.contact_geometry import ray_winding, ray_winding_binned
+    from chemotaxis.reference import winding_number_reference
+    rng = np.random.default_rng(8)
+    for trial in range(4):
+        pos_b = np.ascontiguousarray(MESH.reference_positions * STRETCH + np.array([5.0, 5.0, 0.0])
+                                     + rng.uniform(-0.2, 0.2, MESH.reference_positions.shape))
+        inside = rng.uniform(4.0, 5.0 + WIDTH + 1.0, (300, 3)) * np.array([1, 1, 0.0]) \
+            + np.array([0, 0, 1]) * rng.uniform(-0.5, WIDTH + 0.5, (300, 1))
+        on = np.concatenate([pos_b[SURF[:40]], 0.5 * (pos_b[TRIS[:40, 0]] + pos_b[TRIS[:40, 1]])])
+        points = np.ascontiguousarray(np.concatenate([inside, on]))
+        idx = np.arange(points.shape[0], dtype=np.int64)
+        plain = np.empty(idx.size, dtype=np.int64)
+        binned = np.empty(idx.size, dtype=np.int64)
+        ray_winding(idx, points, pos_b, TRIS, plain)
+        ray_winding_binned(idx, points, pos_b, TRIS, binned)
+        assert (plain == binned).all()
+        ref = winding_number_reference(inside, pos_b, TRIS)
+        assert (binned[:300] == np.rint(ref).astype(np.int64)).all()
+        assert 0 < binned[:300].sum() < 300

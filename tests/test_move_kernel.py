@@ -19,18 +19,9 @@ from experiments.scenes import load_scene
 from experiments.scenes.world import build_world
 from gel_errors import StabilityError
 from gels.rkc import imex_coefficients, imex_rkc_step, stability_bound, stages_for
+from tests.touching_world import pressed_world
 
 TWO_THREADS = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba has one thread")
-
-
-def pressed_world(dt=0.125, extra=()):
-    """Two 4^3-element gels that swell into each other between two side walls, with the
-    adhesive well: about 50 node-gel pairs and 50 node-wall contacts in the core."""
-    overrides = ["box.size=[11.0,9.0,8.0]", "box.h=1.0", "gel.shape=[5,5,5]", "gel.stretch=1.0",
-                 "gels=[{position=[3.0,4.5]},{position=[8.0,4.5]}]", f"run.dt={dt}",
-                 "contact.adhesion_depth=1e-4", "contact.adhesion_range=1.0", *extra]
-    _, scene, _ = load_scene("two-gels", overrides)
-    return build_world(scene, 0)[0]
 
 
 @pytest.fixture(scope="module")
@@ -117,15 +108,18 @@ def test_the_implicit_move_matches_its_numpy_reference_to_round_off(settled):
         assert np.abs(kernel - state[0]).max() > 100 * tol
 
 
-def test_the_implicit_move_takes_the_stages_of_the_gels_and_the_well_alone(settled):
+def test_the_implicit_move_takes_the_stages_of_the_gels_the_well_and_the_mobility_change(settled):
     world, state = settled
     _reset(world, state)
     move = world.stepper.move
     before = list(move.moves or [0, 0, 0])
     move.advance(world, 0.0625)
     assert move.moves[1] == before[1] + 1
-    assert world.n_sub == stages_for(0.0625 * (world._gel_rate + world._well_rate_bound)
-                                     / world.safety)
+    from chemotaxis.steppers.rkc_move import MOBILITY_CHANGE_PER_TRAVEL
+    travel = float(np.abs(state[1]).max()) * 0.0625
+    mismatch = MOBILITY_CHANGE_PER_TRAVEL * travel * world._contact_rate_bound
+    assert world.n_sub == stages_for(0.0625 * (world._gel_rate + world._well_rate_bound
+                                               + mismatch) / world.safety)
     assert world.n_sub < stages_for(0.0625 * (world._gel_rate + world._contact_rate_bound)
                                     / world.safety)
 

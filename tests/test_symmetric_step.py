@@ -200,3 +200,48 @@ def test_a_fast_move_is_cut_into_parts_that_each_travel_at_most_the_limit(monkey
     # measured 3.5e-3 of the travel: the single step's own error over this fast swelling;
     # parts that broke the motion (a wrong share of h) would miss by a good part of it
     assert travel > 0.1 and moved < 1e-2 * travel
+
+
+# -- touching gels: the contact's core implicit in the move (issue 40) -------------------------
+
+
+def _touching_end_state(dt, config, implicit, t_end=4.0):
+    from tests.touching_world import pressed_world
+    world = pressed_world(dt, ["chemistry.noise=0.0"])
+    world.stepper.move.implicit_contact = implicit
+    world.hold_occupancy = config == "no-handover"
+    world.invalidate_state()
+    world.run(t_end)
+    b = world._batch
+    assert world.budget["max_step_residual"] < 1e-13
+    return np.concatenate([b.U, b.W, world.grid.u.ravel()]), world.stepper.move.moves
+
+
+def _touching_ladder(config, implicit):
+    runs = [_touching_end_state(dt, config, implicit) for dt in (0.08, 0.04, 0.02, 0.01)]
+    states = [s for s, _ in runs]
+    diffs = np.array([np.linalg.norm(a - b) / np.linalg.norm(states[-1])
+                      for a, b in zip(states, states[1:])])
+    return diffs, runs[-1][1]
+
+
+def test_touching_gels_with_the_core_implicit_converge_at_second_order():
+    """Two gels swelling into each other and into the walls (about 50 node-gel pairs and
+    50 node-wall contacts in the core) over 4 T0, the cells keeping their owners: with the
+    contact's core implicit the self-convergence is second order (measured 2.49, 2.22); the
+    explicit move, its stages covering the contact's rate, is irregular (0.91, 2.31)."""
+    diffs, moves = _touching_ladder("no-handover", True)
+    assert moves[1] > 0 and moves[0] == 0  # every move implicit
+    orders = np.log2(diffs[:-1] / diffs[1:])
+    assert orders.min() >= 1.8, orders
+
+
+def test_touching_gels_with_everything_on_err_no_more_than_the_explicit_move():
+    """With the hand-over too, the implicit move's self-convergence differences are at most
+    those of the explicit move on every rung but for round-off of the jumps (measured 0.71,
+    0.33 and 0.96 times the explicit's), and over the ladder the order is about two
+    (log2(d_0.08 / d_0.02) / 2 measured 2.48)."""
+    implicit, _ = _touching_ladder("all", True)
+    explicit, _ = _touching_ladder("all", False)
+    assert (implicit <= 1.1 * explicit).all(), (implicit, explicit)
+    assert np.log2(implicit[0] / implicit[2]) / 2 >= 1.8, implicit

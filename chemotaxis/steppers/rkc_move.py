@@ -29,6 +29,12 @@ from gels.rkc import stage_combination as rkc_stage_combination
 #: half step that moved a collapsing 8^3 gel's nodes by 0.8 L0 inverted an element)
 MAX_NODE_MOVE = 0.5
 MAX_MOVE_PARTS = 1000
+#: with the core implicit, the explicit part keeps ``(M(r) - D) F_core``, the change of a
+#: node's mobility over the move times the contact's forces: its rate is charged as this
+#: fraction per L0 of a part's largest node travel times the contact's (measured on the
+#: settled 8^3 square: mobilities changed by at most 0.57 % over a half move whose nodes
+#: moved at most 0.039 L0, 0.15 per L0; this charges 0.25)
+MOBILITY_CHANGE_PER_TRAVEL = 0.25
 
 _NO_FORCE = np.zeros((0, 3))
 _NO_TRIANGLES = np.zeros((0, 3), dtype=np.int64)
@@ -80,7 +86,8 @@ class RKCMove:
                             else world._contact_rate_in_move(travel))
             if self.implicit_contact and contact_rate == world._contact_rate_bound:
                 implicit = True  # the core is implicit: the stages see the well alone
-                rate += world._well_rate_bound
+                change = min(1.0, MOBILITY_CHANGE_PER_TRAVEL * travel / parts)
+                rate += world._well_rate_bound + change * world._contact_rate_bound
             else:
                 rate += contact_rate
         s = stages_for(h * rate / world.safety)
