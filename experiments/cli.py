@@ -13,6 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from experiments.parser import COUNT, Parser, bounded
 from experiments.runs.stopping import RunInterrupted
 
 DESCRIPTION = ("Simulate BZ gels in solution (gel lattice spring model): run scenes and "
@@ -220,6 +221,24 @@ def _study_main(command: str):
     return importlib.import_module(STUDY_COMMANDS[command]).main
 
 
+def _cmd_table(args) -> int:
+    """The tables of the Results page (:mod:`experiments.tables`, imported only here)."""
+    from experiments.tables import run
+
+    return run(args.rest)
+
+
+def _cmd_compact(args) -> int:
+    from experiments.compact import compact_folder, parse_pairs
+
+    digits = parse_pairs("digits", args.digits, int, "NAME=N with N an integer from 0 to 7")
+    clip = parse_pairs("clip", args.clip, float, "NAME=MAX with MAX a finite number")
+    files = compact_folder(args.src, args.dst, args.every, args.keep, digits, clip, args.since)
+    size = sum(f.stat().st_size for f in files)
+    print(f"{len(files)} replicas -> {args.dst} ({size / 1e6:.1f} MB)")
+    return 0
+
+
 def _cmd_accuracy(args) -> int:
     _study_main("accuracy")([args.scene, "--t-end", str(args.t_end), "--repeats",
                              str(args.repeats), "--out", args.out])
@@ -236,13 +255,6 @@ def _cmd_bench(args) -> int:
     return 0
 
 
-class _Parser(argparse.ArgumentParser):
-    """Usage errors as one line and exit status 2, like every other bad input."""
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: bad input: {message} (see {self.prog} --help)\n")
-
-
 def _version() -> str:
     from importlib import metadata
     try:
@@ -256,7 +268,7 @@ T_END_HELP = "end time in T0, overriding the scene's run.t_end"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="chemotaxis", description=DESCRIPTION)
+    parser = Parser(prog="chemotaxis", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one scene (default: a small default scene)")
@@ -347,6 +359,27 @@ def build_parser() -> argparse.ArgumentParser:
     scr.add_argument("--no-figure", action="store_true", help="write the table only")
     scr.add_argument("--quiet", action="store_true", help="no progress line")
     scr.set_defaults(func=_cmd_screen)
+    table = sub.add_parser("table", add_help=False,
+                           help="the tables of the Results page from ensemble folders: "
+                           "campaign, light, firing, screen (chemotaxis table --help)")
+    table.add_argument("rest", nargs=argparse.REMAINDER)
+    table.set_defaults(func=_cmd_table)
+    compact = sub.add_parser("compact", help="compact copies of an ensemble folder's finished "
+                             "replicas (every N-th record, float32, chosen variables)")
+    compact.add_argument("src", help="ensemble folder with manifest.json")
+    compact.add_argument("dst", help="folder for the compact copies and the manifest")
+    compact.add_argument("--every", type=COUNT, default=2, metavar="N",
+                         help="keep every N-th record, an integer >= 1 (default 2)")
+    compact.add_argument("--keep", nargs="+", default=None, metavar="NAME",
+                         help="keep only these data variables (default: all)")
+    compact.add_argument("--digits", nargs="+", default=[], metavar="NAME=N",
+                         help="store NAME rounded to N decimal digits (N from 0 to 7)")
+    compact.add_argument("--clip", nargs="+", default=[], metavar="NAME=MAX",
+                         help="store values of NAME above MAX as MAX")
+    compact.add_argument("--since", type=bounded(float, lambda t: True, "a finite time (T0)"),
+                         default=None, metavar="T",
+                         help="keep only the records from time T on (a finite time)")
+    compact.set_defaults(func=_cmd_compact)
     accuracy = sub.add_parser("accuracy", help="error against run time for each integrator")
     accuracy.add_argument("scene", nargs="?", default="bz-gel",
                           help="scene to measure (default bz-gel)")
@@ -367,8 +400,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        args = build_parser().parse_args(argv)
+        if argv[:1] == ["table"]:  # its own parser, with options taken from analysis
+            args = argparse.Namespace(func=_cmd_table, rest=argv[1:])
+        else:
+            args = build_parser().parse_args(argv)
     except SystemExit as done:  # --help, --version, or a usage error (one line, status 2)
         return done.code
     try:

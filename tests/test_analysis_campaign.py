@@ -1,4 +1,4 @@
-"""The campaign's tables (analysis.campaign, studies.campaign_table): settled seeds,
+"""The campaign's tables (analysis.campaign, chemotaxis table campaign): settled seeds,
 Wilson intervals and the binomial test against hand-computed values, the frequency ratio,
 the classes against time and the seed-by-seed comparison of item 2."""
 
@@ -163,7 +163,8 @@ def test_a_folder_is_read_through_its_manifest(tmp_path):
 
 
 def test_the_study_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
-    from studies.campaign_table import main
+    from experiments.tables import run
+    main = lambda argv: run(["campaign", *argv])  # noqa: E731 (chemotaxis table campaign)
     folder = tmp_path / "point"
     folder.mkdir()
     for seed, total in ((0, -0.7), (1, 0.0)):
@@ -311,7 +312,8 @@ def test_an_extension_that_begins_later_reads_as_the_whole_run(tmp_path):
 
 
 def test_the_study_reads_a_folder_through_its_extension(tmp_path, capsys):
-    from studies.campaign_table import main
+    from experiments.tables import run
+    main = lambda argv: run(["campaign", *argv])  # noqa: E731 (chemotaxis table campaign)
     base = _folder(tmp_path / "base", [0, 1], 3000.0)
     later = _folder(tmp_path / "later", [1], 5000.0)
     main([str(base), "--extended-by", str(later), "--no-timeline"])

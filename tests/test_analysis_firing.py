@@ -1,4 +1,4 @@
-"""Firing times around a ring (analysis.firing, studies.firing_table): lags, the splay test
+"""Firing times around a ring (analysis.firing, chemotaxis table firing): lags, the splay test
 and the split of the period, on synthetic rings whose answers are known."""
 
 import numpy as np
@@ -202,7 +202,8 @@ def test_the_summary_over_rings_counts_the_splay_states():
 
 
 def test_the_table_command_reads_a_folder(tmp_path, capsys):
-    from studies.firing_table import main
+    from experiments.tables import run
+    main = lambda argv: run(["firing", *argv])  # noqa: E731 (chemotaxis table firing)
     for seed, lags in enumerate(([0.25, 0.25, 0.25], [0.0, 0.0, 0.0])):
         ds = _ring(lags, dt=4.0)
         ds.attrs["seed"] = seed

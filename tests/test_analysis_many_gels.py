@@ -377,7 +377,8 @@ def test_analyze_leaves_four_gel_runs_to_the_four_gel_rule(tmp_path):
 
 
 def test_the_campaign_table_reads_a_folder_of_colonies(tmp_path, capsys):
-    from studies.campaign_table import main
+    from experiments.tables import run
+    main = lambda argv: run(["campaign", *argv])  # noqa: E731 (chemotaxis table campaign)
     folder = tmp_path / "colony"
     folder.mkdir()
     for seed, ds in ((0, _colony()), (1, _rigid_block())):

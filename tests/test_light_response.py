@@ -1,4 +1,4 @@
-"""The light's answer of a turning ring (analysis.light_response, studies.light_table)."""
+"""The light's answer of a turning ring (analysis.light_response, chemotaxis table light)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,10 @@ from analysis.light_response import (STEADY_ANSWERS, STILL_RATE, TURNING_RATE, a
                                      lit_windows, steady_answer)
 from analysis.synthetic import bz_like_wave, run_dataset
 from gel_errors import ParameterError
-from studies.light_table import main
+
+from experiments.tables import run
+main = lambda argv: run(["light", *argv])  # noqa: E731 (chemotaxis table light)
+
 
 T_ON = 6000.0
 CORNERS = np.array([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]])
@@ -115,9 +118,9 @@ def test_two_sets_of_rings_pool_their_pairs(tmp_path, capsys):
     assert "## The light from t = 4000 T0" in text
     assert ("- lit + lit8: the 4 rings that turned before the light: stopped or slowed 4 lit, "
             "0 dark; 4 seeds only lit, 0 only dark, McNemar exact p = 0.125") in text
-    with pytest.raises(SystemExit):
-        main([str(folders["dark"]), str(folders["lit"]), "--t-on", str(T_ON),
-              "--and", "4000", str(folders["dark8"])])
+    assert main([str(folders["dark"]), str(folders["lit"]), "--t-on", str(T_ON),
+                 "--and", "4000", str(folders["dark8"])]) == 2
+    assert "--and: got 1 folders, allowed 2" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------- the steady rule

@@ -3,7 +3,7 @@
 import numpy as np
 import xarray as xr
 
-from studies.screen_table import closed_assembly, replica_row
+from analysis.screen_table import closed_assembly, replica_row
 
 
 def _square(close_fraction, shrink_rate=-1e-3, n=401):
@@ -47,7 +47,7 @@ def test_the_gathering_speed_is_the_slope_of_the_mean_distance_to_the_centre():
 
 
 def test_the_table_carries_the_breathing_rule_beside_the_closed_assembly():
-    from studies.screen_table import table
+    from analysis.screen_table import table
     still = replica_row(_square(1.0, shrink_rate=0.0), 2000.0)
     assert still["rule"] == "S" and still["cycle_touch"] == 1.0
     assert abs(still["worst_approach"] - 0.2) < 1e-9

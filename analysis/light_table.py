@@ -1,13 +1,14 @@
-"""The light's table (issue 29, item 6): turning rings, dark and lit from ``t_on`` on.
+"""The light's table: turning rings, dark and lit from ``t_on`` on, as text (what
+``chemotaxis table light`` prints; :mod:`experiments.tables` is its command line).
 
 The first folder is the dark ensemble, the others lit ensembles of the same seeds whose
-light goes on at ``--t-on`` (they are the dark runs, bit for bit, up to it); only the seeds
+light goes on at ``t_on`` (they are the dark runs, bit for bit, up to it); only the seeds
 finished in every folder count.  Per seed: whether the ring is assembled by the assembly
 rule over the window before the light (:mod:`analysis.assembly`, ending at ``t_on``), its
 turn rate before the light (rad per 1000 T0; dark and lit agree), its rate after it and
 its answer in each folder (:mod:`analysis.light_response`: stopped, slowed, kept,
 reversed; started or still for a ring that did not turn), and the rule's class at the end.
-Then the steady rule of issue 39 (:mod:`analysis.light_response`): per seed the lit span's
+Then the steady rule (:mod:`analysis.light_response`): per seed the lit span's
 turn rate, its blocks turning with that sign, its windows assembled by the four-gel rule,
 and the steady answer (reversed, kept, came_apart, stopped, unsteady; started, drifted or
 still: a steady turn counts as reversed, kept or started only for a ring assembled through
@@ -18,21 +19,16 @@ Then per folder the counts of the answers, the sign of the turning rings after t
 over the rings that turned before the light, "stopped or slowed" in each lit folder against
 the dark one, seed by seed: the runs are paired (the same seed, the same run up to
 ``t_on``), so the test is McNemar's exact one, a binomial test on the seeds where the two
-disagree::
+disagree.
 
-    python -m studies.light_table DARK LIT [LIT ...] --t-on 6000
-
-``--and T_ON DARK LIT [LIT ...]`` (repeatable) adds another set of the same lights, on
-other rings (another gel size, lit at its own time): its tables follow, and then the
-paired test pooled over every set, the k-th lit folder of each set with the k-th of the
-first (the seeds are distinct rings, so their pairs add)::
-
-    python -m studies.light_table DARK6 ONE6 HALF6 --t-on 6000 --and 4000 DARK8 ONE8 HALF8
+More sets of the same lights, on other rings (another gel size, lit at its own time), give
+their tables in turn and then the paired test pooled over every set (:func:`pooled`), the
+k-th lit folder of each set with the k-th of the first (the seeds are distinct rings, so
+their pairs add).  Reads datasets only.
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from scipy import stats
@@ -178,54 +174,30 @@ def pooled(sets) -> str:
     return "\n".join(lines)
 
 
-def _one_set(folders, t_on, before, settle):
+def set_text(folders, t_on, before=BEFORE, settle=SETTLE):
+    """``(names, results, text)`` of one set: the dark folder and its lit ones."""
     names = [Path(f).name for f in folders]
     results = [folder_responses(f, t_on, before, settle) for f in folders]
-    print(f"## The light from t = {t_on:g} T0: turn rates in rad per 1000 T0, before over "
-          f"the {before:g} T0 before it, after from {settle:g} T0 after it to the end\n")
-    print(seed_rows(names, results))
-    print()
-    print(summary(names, results))
     t_off = max(r[s][0].t_off for r in results for s in r)
     windows = max(r[s][0].n_windows for r in results for s in r)
-    print(f"\n### The steady rule over the lit span, from {t_on:g} T0 to the end (up to "
-          f"{t_off:g} T0): its rate in rad per 1000 T0, its blocks turning with that sign, "
-          f"and its windows (up to {windows}) assembled by the four-gel rule\n")
-    print(steady_rows(names, results))
-    print()
-    print(steady_summary(names, results))
-    return names, results
+    parts = [f"## The light from t = {t_on:g} T0: turn rates in rad per 1000 T0, before over "
+             f"the {before:g} T0 before it, after from {settle:g} T0 after it to the end\n",
+             seed_rows(names, results), "", summary(names, results),
+             f"\n### The steady rule over the lit span, from {t_on:g} T0 to the end (up to "
+             f"{t_off:g} T0): its rate in rad per 1000 T0, its blocks turning with that sign, "
+             f"and its windows (up to {windows}) assembled by the four-gel rule\n",
+             steady_rows(names, results), "", steady_summary(names, results)]
+    return names, results, "\n".join(parts)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folders", nargs="+", help="the dark ensemble, then the lit ones")
-    ap.add_argument("--t-on", type=float, required=True, help="when the light goes on (T0)")
-    ap.add_argument("--and", dest="more", action="append", nargs="+", default=[],
-                    metavar="T_ON DARK LIT", help="another set of rings: its light's t_on, "
-                    "its dark ensemble and its lit ones, in the first set's order")
-    ap.add_argument("--before", type=float, default=BEFORE)
-    ap.add_argument("--settle", type=float, default=SETTLE)
-    args = ap.parse_args(argv)
-    if len(args.folders) < 2:
-        ap.error("give the dark ensemble and at least one lit one")
-    sets = [(args.t_on, args.folders)]
-    for more in args.more:
-        try:
-            t_on = float(more[0])
-        except ValueError:
-            ap.error(f"--and: got {more[0]!r} first, allowed the set's t_on (a time in T0)")
-        if len(more) != len(args.folders) + 1:
-            ap.error(f"--and: got {len(more) - 1} folders, allowed {len(args.folders)} (a dark "
-                     "ensemble and the lit ones in the first set's order)")
-        sets.append((t_on, more[1:]))
-    done = []
+def light_report(sets, before=BEFORE, settle=SETTLE) -> str:
+    """The tables of every set ``(t_on, folders)`` in turn, then, for more than one set,
+    the paired test pooled over them (:func:`pooled`)."""
+    done, parts = [], []
     for t_on, folders in sets:
-        done.append(_one_set(folders, t_on, args.before, args.settle))
-        print()
+        names, results, text = set_text(folders, t_on, before, settle)
+        done.append((names, results))
+        parts += [text, ""]
     if len(done) > 1:
-        print(pooled(done))
-
-
-if __name__ == "__main__":
-    main()
+        parts.append(pooled(done))
+    return "\n".join(parts)

@@ -1,35 +1,30 @@
-"""The firing table of issue 39, item 2: lags around the ring, the splay test and the split
-of the period, per seed and per class of the assembly rule.
+"""The firing table as text (what ``chemotaxis table firing`` prints;
+:mod:`experiments.tables` is its command line): lags around the ring, the splay test and
+the split of the period, per seed and per class of the assembly rule.
 
-For each ensemble folder (read through ``--extended-by`` folders as
-``studies.campaign_table`` reads them): each seed's class at its end
+For each ensemble folder (read through extension folders as the campaign's table reads
+them, :mod:`analysis.extensions`): each seed's class at its end
 (:func:`analysis.assembly.classify_assembly`) and its firing pattern over the last
-``--window`` T0 (:func:`analysis.firing.firing_pattern`, whose docstring defines every
+``window`` T0 (:func:`analysis.firing.firing_pattern`, whose docstring defines every
 column); then, per class, the mean, the standard deviation across seeds and the range of
-each figure.  ``--every N`` (with ``--offset K``) reads every N-th record only, from the
-K-th: the same runs at a coarser sampling, to see what the records' spacing does to the
-figures.  Reads datasets only::
+each figure.  Reading every ``every``-th record only, from the ``offset``-th, gives the
+same runs at a coarser sampling, to see what the records' spacing does to the figures.
 
-    python -m studies.firing_table FOLDER [FOLDER ...] [--extended-by LATER] [--window 1000]
-    python -m studies.firing_table FOLDER --every 2 --offset 1
-    python -m studies.firing_table FOLDER --onsets --activator
-
-``--onsets`` adds the earliest onset after a firing (the record's estimate of the
+With ``onsets``, the earliest onset after a firing (the record's estimate of the
 refractory time) and the shortest cycle of any gel over the whole runs
-(:func:`analysis.firing.onset_delays`).  ``--activator`` adds, for the replicas that keep
+(:func:`analysis.firing.onset_delays`); with ``activator``, for the replicas that keep
 ``mean_u``, the check of the refractory's definition
-(:func:`analysis.firing.activator_check`).
+(:func:`analysis.firing.activator_check`).  Reads datasets only.
 """
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
 from analysis.assembly import CLASSES, classify_assembly
-from analysis.extensions import load_extended, same_scene
+from analysis.extensions import load_extended
 from analysis.firing import WINDOW, activator_check, firing_pattern, onset_delays, summarise
 from gel_errors import ParameterError
 
@@ -142,55 +137,30 @@ def onsets_text(folder, extensions=(), window=WINDOW, every=1, offset=0) -> str:
             f"{d[j, 4]:.0f}, gel {d[j, 3]:.0f}, t = {d[j, 2]:.0f})")
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folders", nargs="+")
-    ap.add_argument("--extended-by", action="append", default=[], metavar="DIR",
-                    help="a folder that runs some seeds of a FOLDER further (repeatable)")
-    ap.add_argument("--window", type=float, default=WINDOW)
-    ap.add_argument("--every", type=int, default=1, help="read every N-th record only")
-    ap.add_argument("--offset", type=int, default=0, help="the first record read, with --every")
-    ap.add_argument("--no-seeds", action="store_true", help="only the class table")
-    ap.add_argument("--activator", action="store_true",
-                    help="per replica that keeps mean_u: mean_u / mean_v at the troughs of "
-                         "mean_v, and how long before them mean_u was lowest")
-    ap.add_argument("--onsets", action="store_true",
-                    help="the earliest onset after a firing and the shortest cycle of any gel "
-                         "over the whole runs")
-    args = ap.parse_args(argv)
-    if args.every < 1:
-        raise ParameterError("every", args.every, "an integer >= 1")
-    if not 0 <= args.offset < args.every:
-        raise ParameterError("offset", args.offset,
-                             f"an integer 0 <= offset < every = {args.every}")
-    for ext in args.extended_by:
-        if not any(same_scene(folder, ext) for folder in args.folders):
-            raise ParameterError("extended_by", ext, "a folder that ran the scene and overrides "
-                                 f"of one of {args.folders}")
-    for folder in args.folders:
-        rows, notes = folder_patterns(folder, args.extended_by, args.window, args.every,
-                                      args.offset)
-        spacing = np.nanmedian([p.spacing for _, _, p in rows])
-        print(f"## {Path(folder).name}: {len(rows)} replica(s), firing over the last "
-              f"{args.window:g} T0, records every {spacing:g} T0\n")
-        for note in notes:
-            print(f"- {note}")
-        if notes:
-            print()
-        if not args.no_seeds:
-            print(seed_table(rows))
-            print()
-        print(class_table(rows))
-        print()
-        print(within_ring_line(rows))
-        print()
-        if args.onsets:
-            print(onsets_text(folder, args.extended_by, args.window, args.every, args.offset))
-            print()
-        if args.activator:
-            print(activator_text(folder, args.extended_by, args.window, args.every, args.offset))
-            print()
+def check_sampling(every, offset) -> None:
+    """Refuse a sampling that is not every ``every`` >= 1 records from ``0 <= offset <
+    every``."""
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ParameterError("every", every, "an integer >= 1")
+    if isinstance(offset, bool) or not isinstance(offset, int) or not 0 <= offset < every:
+        raise ParameterError("offset", offset, f"an integer 0 <= offset < every = {every}")
 
 
-if __name__ == "__main__":
-    main()
+def firing_report(folder, extensions=(), window=WINDOW, every=1, offset=0, seeds=True,
+                  onsets=False, activator=False) -> str:
+    """The firing table of one folder: the seed table (``seeds``), the class table, the
+    spread within a ring, and the onsets and the activator check when asked."""
+    check_sampling(every, offset)
+    rows, notes = folder_patterns(folder, extensions, window, every, offset)
+    spacing = np.nanmedian([p.spacing for _, _, p in rows])
+    parts = [f"## {Path(folder).name}: {len(rows)} replica(s), firing over the last "
+             f"{window:g} T0, records every {spacing:g} T0\n"]
+    parts += [f"- {note}" for note in notes] + ([""] if notes else [])
+    if seeds:
+        parts += [seed_table(rows), ""]
+    parts += [class_table(rows), "", within_ring_line(rows), ""]
+    if onsets:
+        parts += [onsets_text(folder, extensions, window, every, offset), ""]
+    if activator:
+        parts += [activator_text(folder, extensions, window, every, offset), ""]
+    return "\n".join(parts)
