@@ -1,7 +1,7 @@
 """The assembly rule for breathing gels (issue 29, item 1): pinwheel, still, or other.
 
 Gels whose size swings by +-20 % every cycle touch while swollen and part while shrunk, so
-a rule on the records (:func:`studies.screen_table.closed_assembly`: every pair below
+a rule on the records (:func:`analysis.screen_table.closed_assembly`: every pair below
 0.5 L0 in half the records) undercounts their assemblies.  This rule reads the gels cycle
 by cycle instead.  For one replica, with ``t_end`` its last record:
 

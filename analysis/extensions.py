@@ -18,7 +18,7 @@ seed's replica of the base, after a check that it *is* that replica run further.
   clock of their own, are not compared).
 
 An extension may begin later than t = 0 (a compact copy made with
-``studies.compact_results --since T``, to keep only what the base does not hold): its first
+``chemotaxis compact --since T``, to keep only what the base does not hold): its first
 record must then fall within the base's records, at one of the base's record times, and
 the base's records before it are put in front, so the replica read is the whole run.  The
 records both hold (at least the first) are compared as above.

@@ -90,7 +90,7 @@ window ending at ``t_end`` and in the one ending ``lag`` (1000 T0) before it.
 :func:`classify_clusters` returns a :class:`ManyGelResult` per replica; the text functions
 print the cluster timeline (sizes, distances from the box centre), the rings' verdicts
 and the pinwheels per replica for ``chemotaxis analyze`` (lines starting with
-``n-gel``) and ``python -m studies.campaign_table`` (Markdown).  Reads datasets only.
+``n-gel``) and ``chemotaxis table campaign`` (Markdown).  Reads datasets only.
 """
 
 from __future__ import annotations

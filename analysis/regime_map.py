@@ -1,6 +1,6 @@
 """The regime map of the four-gel square: one point per field-study run.
 
-Each point is a JSON file ``map_*.json`` written by ``studies.study_four_gel_field
+Each point is a JSON file ``map_*.json`` written by ``studies.science.four_gel_field
 --json``: the run's settings (gel nodes per side, spacing, box, start, seed, any ``--set``),
 its wall time and load average, and a table of windows (mean centroid distance ``R`` from the
 box centre, ``dRdt``, the wave's lag slope and the gels' phase mode).  Per point this module
@@ -71,7 +71,7 @@ def map_table(points) -> str:
     head = (f"{'point':<44} {'n':>2} {'spacing':>7} {'box':>4} {'start':<12} {'T':>6} "
             f"{'R first':>7} {'R last':>6} {'R min':>5} {'verdict':<16} {'in phase':>8} "
             f"{'dR/dt in phase':>14} {'dR/dt other':>11} {'T0/min':>6} {'load':>4}")
-    lines = ["four-gel regime map (results of studies.study_four_gel_field)", head]
+    lines = ["four-gel regime map (results of studies.science.four_gel_field)", head]
     for r in rows:
         lines.append(f"{r['name']:<44} {r['nodes'] - 1:>2} {r['spacing']:7.1f} {r['box']:4.0f} "
                      f"{r['start']:<12} {r['t_end']:6.0f} {r['R_first']:7.2f} {r['R_last']:6.2f} "

@@ -21,7 +21,7 @@ assemblies counted) from per-point summaries (the rows of :func:`point_rows`), a
 :func:`plot` draws R against time, one panel per point.  A point is an ensemble folder:
 its replicas are the files its ``manifest.json`` marks done (a failed replica's partial
 file is no result), or every ``*.nc`` file of a folder without a manifest (a compacted
-copy).  Reads datasets only; ``python -m studies.screen_table`` and ``chemotaxis screen``
+copy).  Reads datasets only; ``chemotaxis table screen`` and ``chemotaxis screen``
 print and draw these.
 """
 

@@ -33,7 +33,7 @@ Three kinds of pass, chosen by ``kind``:
 
 The elements go block by block (:mod:`gels.element_block`): their corners gathered once,
 each formula a unit-stride loop over the block, then each corner's share added into its
-node in element order.  Cost per element (counted in ``studies.bench_checkpoint``'s
+node in element order.  Cost per element (counted in ``studies.bench.checkpoint``'s
 ceiling): a force-only pass reads 24 coordinates and W and writes 3 element numbers and
 24 node sums.
 """

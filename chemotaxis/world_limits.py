@@ -107,7 +107,7 @@ class WorldLimits:
         ``cutoff + 2 travel + NEAR_GUARD``, else only the well's (``Contact.well_rate``),
         when the gels' boxes are near.  Otherwise, and for the side walls, the bounding
         boxes decide, as before (:meth:`_near_contact`).  Measured in
-        ``studies.bench_checkpoint``: gels that breathe in a gathered square have boxes
+        ``studies.bench.checkpoint``: gels that breathe in a gathered square have boxes
         near in most half moves but their surfaces within reach in only part of them."""
         c = self.contact
         wall, pair = self._boxes_near()

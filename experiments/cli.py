@@ -207,8 +207,8 @@ def _ensemble_target(args):
     return args.scene, parse_seeds(args.seeds), args.out, args.set or []
 
 
-STUDY_COMMANDS = {"accuracy": "studies.accuracy", "bench": "studies.bench",
-                  "stability": "studies.stability"}
+STUDY_COMMANDS = {"accuracy": "studies.numerics.accuracy", "bench": "studies.bench.suite",
+                  "stability": "studies.numerics.stability"}
 """The commands that run a study, and the study module each runs.  The studies sit on top
 of the project and may use all of it, so the command line reaches them by module name
 when asked to run one, never by an import (``tests/test_layers.py`` holds the rule)."""

@@ -6,7 +6,7 @@ time.  Their corners are gathered once into a block ``d (8, 3, BLOCK)``: corner 
 axis ``a``, element ``i`` of the block, relative to the element's first node (its
 position is kept in ``origin (3, BLOCK)``).  Each formula below is then a loop over the
 block's elements with unit stride, which the compiler turns into vector instructions;
-measured on the gathered 8^3 square (``studies.bench_checkpoint``): a force-only pass over
+measured on the gathered 8^3 square (``studies.bench.checkpoint``): a force-only pass over
 2048 elements took about half the time of the element-at-a-time pass it replaced.
 
 Relative coordinates keep the round-off of every formula at the scale of an element

@@ -65,7 +65,7 @@ class GradientBathSurface(BathSurface):
     ``u_out(face) = max(0, u_bath + gradient (x_f - x_origin))`` with ``x_f`` the face's
     mean node x, re-evaluated at every fill so the gradient stays fixed in space while the
     gel moves through it.  Used to ask which face of a gel leads its oscillation and which
-    way the gel migrates in an imposed gradient (``studies.study_gradient_drift``).
+    way the gel migrates in an imposed gradient (``studies.science.gradient_drift``).
     """
 
     name = "gradient_bath"

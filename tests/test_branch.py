@@ -150,9 +150,9 @@ def test_branching_from_a_folder_that_is_not_an_ensemble_is_refused(tmp_path):
 
 def test_the_light_calibration_branches_and_a_faint_light_leaves_the_dark_run(dark_state,
                                                                               tmp_path):
-    """studies.light_calibration: a light of 1e-12 from t_b changes mean v by round-off
+    """studies.science.light_calibration: a light of 1e-12 from t_b changes mean v by round-off
     only against the dark run continued; 3e-2 lowers it (bromide inhibits the catalyst)."""
-    from studies.light_calibration import calibrate
+    from studies.science.light_calibration import calibrate
 
     dark_file = dark_state.with_name(dark_state.name.replace(".final.checkpoint", ""))
     cont, _ = run_scene(SCENE, seed=2, out=tmp_path / "cont.nc", t_end=3.0)

@@ -22,8 +22,8 @@ def refused(capsys, argv, name):
 
 def test_bench_json_a_folder_or_under_a_file_fails_before_the_benchmark(tmp_path, monkeypatch,
                                                                         capsys):
-    import studies.bench_gel
-    monkeypatch.setattr(studies.bench_gel, "main", never)
+    import studies.bench.gel
+    monkeypatch.setattr(studies.bench.gel, "main", never)
     assert "existing folder" in refused(capsys, ["bench", "--quick", "--json", str(tmp_path)],
                                         "--json")
     (tmp_path / "file").write_text("")
@@ -32,8 +32,8 @@ def test_bench_json_a_folder_or_under_a_file_fails_before_the_benchmark(tmp_path
 
 
 def test_accuracy_out_a_file_or_under_a_file_fails_before_any_run(tmp_path, monkeypatch, capsys):
-    import studies.accuracy
-    monkeypatch.setattr(studies.accuracy, "study", never)
+    import studies.numerics.accuracy
+    monkeypatch.setattr(studies.numerics.accuracy, "study", never)
     (tmp_path / "file").write_text("")
     assert "existing file" in refused(capsys, ["accuracy", "--out", str(tmp_path / "file")],
                                       "--out")

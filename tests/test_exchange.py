@@ -143,7 +143,7 @@ def test_lone_gel_emits_u_that_raises_the_solution_around_it():
 def test_higher_bath_activator_makes_the_0d_oscillator_faster():
     """The chemotaxis mechanism: with the exchange rate of a mm-size gel (k = 0.05),
     the period falls steadily as the bath u rises (measured 45.4, 38.1, 35.6, 32.0, 29.3)."""
-    from studies.study_bath_frequency import zero_d_period
+    from studies.science.bath_frequency import zero_d_period
     periods = [zero_d_period(ub, 0.0685, 0.05, t_end=800.0) for ub in (0.0, 0.01, 0.02, 0.05, 0.1)]
     assert np.all(np.isfinite(periods))
     assert np.all(np.diff(periods) < -0.5)  # strictly faster, by more than the 1e-9 Radau error

@@ -1,8 +1,8 @@
-"""The error-against-run-time figure of saved precision runs (studies.precision_figure)."""
+"""The error-against-run-time figure of saved precision runs (studies.numerics.precision_figure)."""
 
 import numpy as np
 
-from studies.precision_figure import main, rows_of
+from studies.numerics.precision_figure import main, rows_of
 
 
 def _run(path, period, offset, dt, wall):

@@ -4,7 +4,7 @@ Counted, not timed (timings scatter by 2x on shared machines): ``World.work`` ho
 items the last step visited in the gel-side parts that touch the grid or other gels,
 the labelled cells of the occupancy update, the stencil cells of the exchange and the
 surface items of the gel pairs the contact searched.  Three ladders, as in
-:mod:`studies.bench_scaling` but small: gels in a row (touching neighbours, so the
+:mod:`studies.bench.scaling` but small: gels in a row (touching neighbours, so the
 contact search works), elements of one gel, and grid cells around one gel.
 """
 

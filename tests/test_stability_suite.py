@@ -2,7 +2,7 @@
 
 import pytest
 
-from studies.stability import CASES, run_case
+from studies.numerics.stability import CASES, run_case
 
 
 def test_suite_has_the_cases_the_issue_asks_for():

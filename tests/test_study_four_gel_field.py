@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.synthetic import bz_like_wave
-from studies.study_four_gel_field import phase_mode
+from studies.science.four_gel_field import phase_mode
 
 
 def _signals(lags_cycles, period=40.0):

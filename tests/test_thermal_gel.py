@@ -160,7 +160,7 @@ def test_cycle_converges_as_dt_shrinks():
     """Measured: period errors 4.2e-3 (dt 0.05) and 2.2e-3 (0.025, the scene's) against
     dt = 0.003125, and 2.9e-4 at 0.00625: about first order, as the tips switch the
     heating at step boundaries and the mechanics is explicit."""
-    from studies.study_homeostat import dt_ladder
+    from studies.science.homeostat import dt_ladder
     table = dt_ladder(600.0, ladder=(0.05, 0.025), reference=0.00625)
     err = table.period_error.values
     assert err[0] < 1e-2 and err[1] < 5e-3

@@ -24,7 +24,8 @@ END = "<!-- /layers -->"
 
 #: every package folder of the project and what it holds, one line each
 FOLDERS = {
-    "gel_errors": "the error types every package raises, and the key declarations (keys)",
+    "gel_errors": "the error types every package raises, the key declarations (keys) and "
+                  "the ranges of numbers (ranges)",
     "gels": "one gel: mesh, geometry, pressure, forces, chemistries, filaments, the lone-gel "
             "stepper and the run loop",
     "gels/bz_reaction": "the BZ reaction per element: rates, steps, implicit stage, checks, 0-D",
@@ -36,16 +37,23 @@ FOLDERS = {
                   "contact, occupancy, and every run's recorder and writer",
     "chemotaxis/steppers": "the world's time steppers: symmetric (RKC2 move, IMEX chemistry), "
                            "heun, euler",
-    "experiments": "the command line, screens, provenance, file safety (files), the old module "
-                   "names (MOVED)",
+    "experiments": "the command line and its tables, screens, compact copies, provenance, file "
+                   "safety (files), the old module names (MOVED)",
     "experiments/scenes": "the shipped scenes, their reading, keys, chemistry tables, world "
                           "builder, key docs",
     "experiments/runs": "one run, lone gel or world: checks, resume, stopping, progress, wall "
                         "estimate",
     "experiments/ensembles": "the ensemble runner, folder, replica, cluster, extension, "
                              "progress, status",
-    "analysis": "measurements on run datasets (reads datasets only)",
-    "studies": "benchmarks, accuracy and stability studies, scientific studies",
+    "analysis": "measurements on run datasets and the Results page's tables (reads datasets "
+                "only)",
+    "studies": "the studies by kind, and the old names of four checkpoint tools (moved)",
+    "studies/bench": "benchmarks: gel, solution, world, scaling, checkpoints, profiles, the "
+                     "suite of chemotaxis bench",
+    "studies/numerics": "accuracy and stability studies: error against run time, order, "
+                        "work-precision, a checkpoint's errors, the stiff cases",
+    "studies/science": "scientific studies: bath frequency, four-gel field, gradient drift, "
+                       "homeostat, SP swelling, light calibration",
 }
 
 

@@ -53,7 +53,7 @@ def _slab_step(u_flat, active_flat, u_new_flat, z_wall, runs, i, nx, ny, nz, ful
     branch pruned.  With ``runs`` a run-time flag, the one function was 11 % slower on the
     200 x 200 x 40 grid (a ``while`` loop over rows) or 16 % on 44 x 44 x 14 (a ``for``
     loop), against 1 % either way with the constant (``python -m
-    studies.bench_kernel_revision``, one thread, when written).  ``full_m``, ``full_c``,
+    studies.bench.kernel_revision``, one thread, when written).  ``full_m``, ``full_c``,
     ``full_p``: the row-is-full flags (``(ny,)``) of the slabs ``i-1``, ``i``, ``i+1``;
     the cells' reaction rates go to the lanes ``r_lane`` (``(nz,)``, see
     :func:`~solution_field.kernels.rows.finish_cell`).  Returns the number of active

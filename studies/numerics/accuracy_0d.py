@@ -5,7 +5,7 @@ against scipy's Radau (rtol 1e-10, atol 1e-14) versus dt, the steps per period
 and the wall time per period at a period error of 1e-3, and the ratio of steps
 explicit Euler / Rosenbrock.
 
-    python -m studies.accuracy_0d [--quick]
+    python -m studies.numerics.accuracy_0d [--quick]
 """
 
 from __future__ import annotations

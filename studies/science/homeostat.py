@@ -8,7 +8,7 @@ time steps against a reference at ``DT_REFERENCE`` (period and T amplitude of th
 last cycle).  Writes ``homeostat.png`` (the default run, as the review's Fig. 4b-c),
 ``homeostat_trends.png``, ``homeostat_trends.nc`` and ``homeostat_dt.nc`` to ``--out``.
 
-    python -m studies.study_homeostat [--out DIR] [--t-end T]
+    python -m studies.science.homeostat [--out DIR] [--t-end T]
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ outer face, averaged over the gels).  It then reports in windows of ``window`` T
 And, over a chosen window, u_in and u_out resolved by the phase of gel 0 (``--phase-window``),
 which shows when in the cycle the inner faces see more u than the outer ones.
 
-    python -m studies.study_four_gel_field --nodes 7 --spacing 14 --box 44 \\
+    python -m studies.science.four_gel_field --nodes 7 --spacing 14 --box 44 \\
         --t-end 3000 --seed 0 [--start random_phase] [--save field.npz]
 """
 

@@ -6,7 +6,7 @@ the exact solution of review eq. R 20 (``gels.equilibrium``, scipy's brentq).  P
 table, writes ``sp_swelling.png`` (lambda normalised by the dark value at 20 C, as the
 review's Fig. 2a) and returns the largest relative error.
 
-    python -m studies.study_sp_swelling [--out DIR]
+    python -m studies.science.sp_swelling [--out DIR]
 """
 
 from __future__ import annotations

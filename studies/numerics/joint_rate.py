@@ -8,7 +8,7 @@ gels' own rate (power iteration with the contact forces held,
 contact acts), and the joint rate: power iteration on the whole system, the contact forces
 recomputed in every product, so the contact springs' stiffness is in it.
 
-    python -m studies.joint_rate CKPT [--span 100] [--every 2]
+    python -m studies.numerics.joint_rate CKPT [--span 100] [--every 2]
 """
 
 from __future__ import annotations

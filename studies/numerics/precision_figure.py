@@ -1,11 +1,11 @@
 """Error against run time from saved precision runs, old code beside new on one figure.
 
-Reads the ``.npz`` files that :mod:`studies.precision_checkpoint` writes (one run each: its
+Reads the ``.npz`` files that :mod:`studies.numerics.precision_checkpoint` writes (one run each: its
 records and its wall time) and a reference run, and plots, for each code, the period error
 of gel 0's mean v and the centroid error against the wall time of the run, one marker per
 dt, the points of one code joined.  Prints the table it plots::
 
-    python -m studies.precision_figure --reference ref.npz \\
+    python -m studies.numerics.precision_figure --reference ref.npz \\
         --run "6359544=old_0.125.npz" --run "6359544=old_0.0625.npz" \\
         --run "now=new_0.125.npz" --run "now=new_0.0625.npz" \\
         --out docs/work-precision-gathered-n8.png --title "..."
@@ -20,7 +20,7 @@ import itertools
 
 import numpy as np
 
-from studies.precision_checkpoint import errors
+from studies.numerics.precision_checkpoint import errors
 
 
 def rows_of(runs, ref):

@@ -27,8 +27,8 @@ share and the face sum of each corner (48 numbers, 384).
 
 The ceiling kernel (:func:`intensity_kernel`) streams rows of the same bytes and does the
 same number of multiply-adds per row in eight independent chains: what plain, simple numba
-code reaches at this intensity.  ``python -m studies.mechanics_ceiling`` prints both, and
-:mod:`studies.bench_checkpoint` prints the pass's fraction of it.
+code reaches at this intensity.  ``python -m studies.numerics.mechanics_ceiling`` prints both, and
+:mod:`studies.bench.checkpoint` prints the pass's fraction of it.
 """
 
 from __future__ import annotations

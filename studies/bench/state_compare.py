@@ -1,7 +1,7 @@
 """Bitwise comparison of whole end states (a check for optimisations, not a test).
 
-    python -m studies.bench_state_compare --write DIR    # store end states
-    python -m studies.bench_state_compare --check DIR    # compare bitwise
+    python -m studies.bench.state_compare --write DIR    # store end states
+    python -m studies.bench.state_compare --check DIR    # compare bitwise
 
 Runs four-square for 8 T0 and sixteen-colony for 3 T0 (seed 0, with the scene's
 recorder) and stores node positions, U, W, the grid u, the labels and the budget.

@@ -10,7 +10,7 @@ occupied blocks on its floor, like gels, so that the masked rows run as well as 
 ones.  The outputs of the two versions are compared bit for bit first.  The load average
 is printed before and after each grid, since other processes on the machine distort it.
 
-    python -m studies.bench_kernel_revision main
+    python -m studies.bench.kernel_revision main
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ the peak-to-peak of each gel's mean v over the second half of that span against 
 record's over the same length before t_b.  A gel whose swing falls to about 1 % of its dark
 one is stopped; its neighbours' activator may keep a ripple in it.
 
-    python -m studies.light_calibration runs/i29/point1/four-square-random-phase-n8-seed0003.nc \\
+    python -m studies.science.light_calibration runs/i29/point1/four-square-random-phase-n8-seed0003.nc \\
         --scene four-square-random-phase-n8 --seed 3 --set run.dt=0.125 \\
         --set contact.adhesion_depth=1e-4 --set contact.adhesion_range=1.0 \\
         --intensity 3e-2 5e-2 --gels 0 --span 400 --out runs/calibration

@@ -6,7 +6,7 @@ for gels of N^3 nodes with the numba kernels on one thread and on all threads,
 and with the plain numpy references of :mod:`gels.reference`.  Prints a table;
 no pass/fail (speed targets live here, not in tests).
 
-    python -m studies.bench_gel [N ...]      or      chemotaxis bench --sizes 10 20 40
+    python -m studies.bench.gel [N ...]      or      chemotaxis bench --sizes 10 20 40
 """
 
 from __future__ import annotations

@@ -2,13 +2,13 @@
 
 For a world scene, each variant (a label and scene overrides, for instance the coupling)
 runs over a ladder of dt to ``t_end``; every run is compared with one reference run (a
-variant at a small dt).  Observables, as in :mod:`studies.accuracy`: the period of gel 0's
+variant at a small dt).  Observables, as in :mod:`studies.numerics.accuracy`: the period of gel 0's
 mean v (mean of its upward crossings after the first), and the centroid displacement of
 gel 0 over the run.  The variants' runs are taken in turns, so a drifting load hits all
 alike; the load average is printed with every timing.  Writes a table (stdout), a netCDF
 of the rows and a log-log figure of period error against wall time.
 
-    python -m studies.work_precision --scene four-square --t-end 200 \\
+    python -m studies.numerics.work_precision --scene four-square --t-end 200 \\
         --variant 'heun:run.coupling=heun' --ladder heun=0.04,0.025,0.0125 \\
         --variant 'symmetric:run.coupling=symmetric' --ladder symmetric=0.16,0.1,0.05 \\
         --reference symmetric=0.005 --out docs
@@ -25,7 +25,7 @@ import numpy as np
 
 from experiments.scenes import load_scene
 from experiments.world_scene import build_world
-from studies.accuracy import _crossings
+from studies.numerics.accuracy import _crossings
 
 
 def run(scene_name, overrides, dt, t_end, record_every=0.25):

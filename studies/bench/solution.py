@@ -13,7 +13,7 @@ machine distort it.  ``kernel`` is :func:`solution_field.kernels.explicit_step` 
 fixed arrays (the step also checks the limit, sums the wall loss and swaps its arrays),
 timed in the same turns.
 
-    python -m studies.bench_solution
+    python -m studies.bench.solution
 """
 
 from __future__ import annotations

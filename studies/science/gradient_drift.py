@@ -13,7 +13,7 @@ bath whose level rises along x (:class:`gels.surface.GradientBathSurface`,
   total x displacement.  The same gel with ``gradient = 0`` is the control (zero drift by
   symmetry).
 
-    python -m studies.study_gradient_drift --sizes 7 9 11 --gradient 0.005 --t-end 1500
+    python -m studies.science.gradient_drift --sizes 7 9 11 --gradient 0.005 --t-end 1500
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ finite and bounded, the activator budget closed) or stops at the first bad step 
 a :class:`gel_errors.StabilityError` naming the check.  Nothing may run on silently.
 The expected outcome of every case is stated here and asserted by the test suite.
 
-    python -m studies.stability        (prints the table)
+    python -m studies.numerics.stability        (prints the table)
 """
 
 from __future__ import annotations

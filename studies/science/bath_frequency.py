@@ -10,7 +10,7 @@ the u of the solution around it.  Two measurements for a ladder of bath values:
   unit solvent volume (sum of face conductances / (V (1 - phi))), integrated with
   scipy's Radau.
 
-    python -m studies.study_bath_frequency [--baths 0 0.01 0.02 0.05 0.1]
+    python -m studies.science.bath_frequency [--baths 0 0.01 0.02 0.05 0.1]
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ Configurations:
 * ``no-handover``: the nodes move, the cells keep their owners (no hand-over);
 * ``all``: everything on.
 
-    python -m studies.order_study [--scene four-square] [--t-end 30] [--ladder 0.04 0.02 0.01 0.005]
+    python -m studies.numerics.order_study [--scene four-square] [--t-end 30] [--ladder 0.04 0.02 0.01 0.005]
 """
 
 from __future__ import annotations

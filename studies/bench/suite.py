@@ -1,12 +1,12 @@
 """Every benchmark of the project in one command; prints tables and writes JSON.
 
 * gel kernels: element-steps per second, numba on 1 and all threads, numpy reference
-  (:mod:`studies.bench_gel`);
+  (:mod:`studies.bench.gel`);
 * the solution step: cell-steps per second, numba and numpy, and a plain array copy
-  of the same size as the memory-bandwidth bound (:mod:`studies.bench_solution`);
+  of the same size as the memory-bandwidth bound (:mod:`studies.bench.solution`);
 * whole scenes: wall time per simulated T0 split into gels, solution, exchange and
   contact and recording, and the exchange cost per surface face
-  (:mod:`studies.bench_world`, median of 3 runs per scene);
+  (:mod:`studies.bench.world`, median of 3 runs per scene);
 * start-up: import plus the first step of the default scene in a fresh process, on a
   cold numba cache (an empty cache folder) and on a warm one (median of 3 each);
 * peak memory (max RSS) of this process.
@@ -14,7 +14,7 @@
 Figures are medians of several runs after a warm-up; the thread count, the load
 average and the machine are recorded with them.
 
-    chemotaxis bench [--json bench.json] [--quick]      or   python -m studies.bench
+    chemotaxis bench [--json bench.json] [--quick]      or   python -m studies.bench.suite
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def _median_run(runs):
 
 
 def main(argv=None):
-    from studies import bench_gel, bench_solution, bench_world
+    from studies.bench import gel as bench_gel, solution as bench_solution, world as bench_world
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default="bench.json")
     ap.add_argument("--quick", action="store_true", help="small sizes only")

@@ -8,7 +8,7 @@ over ``steps`` steps after a warm-up.  A table, a figure ``scaling.png`` and a f
 ``cost = a + b * elements + c * cells`` whose residuals show whether cost grows
 linearly with elements plus cells (it must never grow with their product).
 
-    python -m studies.bench_scaling [--steps 50] [--out DIR]
+    python -m studies.bench.scaling [--steps 50] [--out DIR]
 """
 
 from __future__ import annotations

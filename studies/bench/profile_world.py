@@ -6,7 +6,7 @@ the numba dispatchers of the project's modules (the compiled kernels) and the re
 interpreter, numpy, dispatch).  cProfile slows the Python side only, so the kernel share it
 prints is a lower bound.  Prints the load average with the timing.
 
-    python -m studies.profile_world [--scene four-square] [--span 10] [--threads 1]
+    python -m studies.bench.profile_world [--scene four-square] [--span 10] [--threads 1]
         [--set KEY=VALUE ...]
 """
 

@@ -11,7 +11,7 @@ LABEL:KEY=VALUE;KEY=VALUE`` (repeatable) runs every scene once per variant, with
 scene overrides, the variants' runs taken in turns so a drifting machine load hits all
 alike (``--variant 'euler:run.coupling=euler;run.dt=0.02' --variant heun:run.dt=0.025``).
 
-    python -m studies.bench_world [--scenes four-square two-gels] [--span 20]
+    python -m studies.bench.world [--scenes four-square two-gels] [--span 20]
 """
 
 from __future__ import annotations
