@@ -102,10 +102,12 @@ from chemotaxis.contact_geometry import check_box
 from chemotaxis.contact_kernels import CELL_FACTOR, contact_forces, pair_force
 from chemotaxis.contact_list import DEFAULT_SKIN, empty_list, ensure_list, list_forces
 from gel_errors import ParameterError
+from gel_errors.ranges import Range
 
 #: the kernels, importable from here as before the split
 __all__ = ["Contact", "contact_forces", "pair_force", "CELL_FACTOR", "DEFAULT_CUTOFF",
-           "DEFAULT_STIFFNESS", "K_EFF_FACTOR", "MAX_ADHESION_DEPTH"]
+           "DEFAULT_STIFFNESS", "K_EFF_FACTOR", "MAX_ADHESION_DEPTH", "CUTOFF", "STIFFNESS",
+           "ADHESION_DEPTH", "ADHESION_RANGE", "HALF_BOX"]
 
 #: Default contact cutoff r_c (L0) and stiffness k (kT/v0 per L0^2); see the module docstring.
 DEFAULT_CUTOFF = 0.5
@@ -114,6 +116,15 @@ DEFAULT_STIFFNESS = 0.015
 K_EFF_FACTOR = 4.5
 #: the deepest adhesive well allowed (five times the repulsive core's k r_c^2 / 2 at the defaults)
 MAX_ADHESION_DEPTH = 0.01
+#: the box's half side that bounds the cutoff, as the range names it
+HALF_BOX = "half the smaller side of the box"
+#: the ranges of the keys, declared once: the constructor checks them and the scene's
+#: ``[contact]`` keys (:mod:`experiments.scenes.keys`) are declared with them
+CUTOFF = Range("cutoff", low=0.0, high=HALF_BOX, low_open=True, unit="L0")
+STIFFNESS = Range("stiffness", low=0.0, low_open=True)
+ADHESION_DEPTH = Range("adhesion_depth", low=0.0, high=MAX_ADHESION_DEPTH,
+                       suffix=" (0: no adhesion)")
+ADHESION_RANGE = Range("adhesion_range", low=0.0, high=5.0, low_open=True, unit="L0")
 
 
 def _positive(name, value, allowed="a finite number > 0"):
@@ -163,24 +174,10 @@ class Contact:
                  walls: bool = True, ceiling: bool = False, adhesion_depth: float = 0.0,
                  adhesion_range: float = 1.0):
         self.box = check_box(box)
-        self.cutoff = _positive("cutoff", cutoff)
-        if self.cutoff > 0.5 * min(self.box[0], self.box[1]):
-            raise ParameterError("cutoff", cutoff,
-                                 f"0 < cutoff <= half the smaller side of the box "
-                                 f"({0.5 * min(self.box[0], self.box[1]):g})")
-        self.stiffness = _positive("stiffness", stiffness)
-        try:
-            depth = math.nan if isinstance(adhesion_depth, bool) else float(adhesion_depth)
-        except (TypeError, ValueError):
-            depth = math.nan
-        if not 0.0 <= depth <= MAX_ADHESION_DEPTH:
-            raise ParameterError("adhesion_depth", adhesion_depth,
-                                 f"0 <= adhesion_depth <= {MAX_ADHESION_DEPTH:g} (0: no adhesion)")
-        self.adhesion_depth = depth
-        self.adhesion_range = _positive("adhesion_range", adhesion_range,
-                                        "0 < adhesion_range <= 5 (L0)")
-        if self.adhesion_range > 5.0:
-            raise ParameterError("adhesion_range", adhesion_range, "0 < adhesion_range <= 5 (L0)")
+        self.cutoff = CUTOFF.check(cutoff, bounds={HALF_BOX: 0.5 * min(self.box[0], self.box[1])})
+        self.stiffness = STIFFNESS.check(stiffness)
+        self.adhesion_depth = ADHESION_DEPTH.check(adhesion_depth)
+        self.adhesion_range = ADHESION_RANGE.check(adhesion_range)
         for name, flag in (("walls", walls), ("ceiling", ceiling)):
             if not isinstance(flag, (bool, np.bool_)):
                 raise ParameterError(name, flag, "True or False")

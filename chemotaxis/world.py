@@ -55,9 +55,10 @@ from chemotaxis.steppers import COUPLINGS, stepper_for
 from chemotaxis.world_checks import WorldChecks
 from chemotaxis.world_exchange import WorldExchange
 from chemotaxis.world_limits import NEAR_GUARD, WorldLimits  # noqa: F401 (NEAR_GUARD: as before)
-from gel_errors import ParameterError, require_finite
+from gel_errors import ParameterError
 from gels.mesh import surface_triangles
 from gels.simulation import Callback, Simulation, steps_of
+from gels.step_ranges import CHECK_EVERY, DT, LIMIT_EVERY, MECHANICS_SUBSTEPS
 from gels.surface import PrescribedSurface
 from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
                           outer_threads, threads_for)
@@ -117,7 +118,7 @@ class World(WorldExchange, WorldLimits, WorldChecks):
     _gel_rate = _contact_rate_bound = _well_rate_bound = 0.0  # the move's rates (refresh_limits)
     #: elements whose implicit reaction stage did not converge (the symmetric step)
     implicit_unconverged = 0
-    #: diagnostics of the order study (``studies.order_study``): ``hold_nodes`` keeps every
+    #: diagnostics of the order study (``studies.numerics.order_study``): ``hold_nodes`` keeps every
     #: node where it is (no move, so no hand-over either); ``hold_occupancy`` lets the
     #: nodes move but keeps the cells' owners (no hand-over)
     hold_nodes = False
@@ -142,24 +143,18 @@ class World(WorldExchange, WorldLimits, WorldChecks):
         self.gels = list(gels)
         self.grid = grid
         self.contact = contact if len(self.gels) > 1 else None  # one gel: no contact search
-        self.dt = require_finite("dt", dt)
-        if self.dt <= 0:
-            raise ParameterError("dt", dt, "dt > 0")
-        if mechanics_substeps != "auto" and (isinstance(mechanics_substeps, bool)
-                                             or int(mechanics_substeps) != mechanics_substeps
-                                             or mechanics_substeps < 1):
-            raise ParameterError("mechanics_substeps", mechanics_substeps,
-                                 "an integer >= 1 or 'auto'")
+        self.dt = DT.check(dt)
+        MECHANICS_SUBSTEPS.check(mechanics_substeps, "mechanics_substeps")
         self.mechanics_substeps = mechanics_substeps
         if coupling not in COUPLINGS:
             raise ParameterError("coupling", coupling, f"one of {', '.join(COUPLINGS)}")
         self.coupling = coupling
         self.direct_exchange = validate_direct_exchange(direct_exchange)
         self.safety = float(safety)
-        self.check_every = int(check_every)
+        self.check_every = CHECK_EVERY.check(check_every, "check_every")
         if limit_every is None:
             limit_every = self.stepper.default_limit_every(self.dt)
-        self.limit_every = int(limit_every)
+        self.limit_every = LIMIT_EVERY.check(limit_every, "limit_every")
         self.adaptive_threads = bool(adaptive_threads)
         self.slots = [GelSlot(g) for g in self.gels]
         counts = [g.mesh.n_nodes for g in self.gels]

@@ -56,6 +56,7 @@ class Key:
     kind_allowed: str | None = None
     default_text: str | None = None
     none_ok: bool = False
+    within: Any = None  # the gel_errors.ranges.Range the text and the check come from
 
     def check(self, name: str, value):
         """The converted ``value``, or a :class:`ParameterError` naming ``name``."""
@@ -72,10 +73,18 @@ class Key:
 
 
 def key(default=REQUIRED, *, unit="", allowed="", meaning="", kind=anything, test=None,
-        kind_allowed=None, default_text=None, none_ok=False):
-    """A dataclass field declaring one key (a list or dict default is copied per use)."""
+        kind_allowed=None, default_text=None, none_ok=False, within=None):
+    """A dataclass field declaring one key (a list or dict default is copied per use).
+
+    ``within``: a :class:`gel_errors.ranges.Range`, the one declaration of the key's
+    range that its domain object checks too; it gives ``allowed``, ``kind`` and ``test``
+    (``allowed`` may add what follows, e.g. ``", or none"``)."""
+    if within is not None:
+        allowed = within.text + allowed
+        kind, test = within.convert, within.test
+        kind_allowed = kind_allowed or allowed
     meta = {"key": Key(unit, allowed, meaning, kind, test, kind_allowed, default_text,
-                       none_ok or default is None)}
+                       none_ok or default is None, within)}
     if isinstance(default, (list, dict)):
         return dataclasses.field(default_factory=lambda: type(default)(default), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)

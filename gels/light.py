@@ -20,6 +20,13 @@ import math
 import numpy as np
 
 from gel_errors import ParameterError, require_finite
+from gel_errors.ranges import Range
+
+#: when a switched light goes on and off (T0), declared once: the light and the scene's
+#: ``t_on`` and ``t_off`` keys (:mod:`experiments.scenes.keys`) use them
+T_ON = Range("t_on", low=0.0, unit="T0")
+T_OFF = Range("t_off", low="t_on", low_open=True, unit="T0",
+              suffix=", or leave it out (never off)")
 
 
 def _intensity(value, name="intensity"):
@@ -153,13 +160,8 @@ class SwitchedLight:
 
     def __init__(self, pattern, t_on=0.0, t_off=None):
         self.pattern = pattern
-        self.t_on = require_finite("t_on", t_on)
-        if self.t_on < 0.0:
-            raise ParameterError("t_on", t_on, "t_on >= 0 (T0)")
-        self.t_off = None if t_off is None else require_finite("t_off", t_off)
-        if self.t_off is not None and self.t_off <= self.t_on:
-            raise ParameterError("t_off", t_off, f"t_off > t_on = {self.t_on:g} (T0), or "
-                                 "leave it out (never off)")
+        self.t_on = T_ON.check(t_on)
+        self.t_off = None if t_off is None else T_OFF.check(t_off, bounds={"t_on": self.t_on})
 
     def is_on(self, t) -> bool:
         """True when the light shines at time ``t``: ``t_on < t <= t_off``, and from

@@ -32,8 +32,9 @@ from contextlib import contextmanager
 import numpy as np
 
 from gels.checks import check_dt, check_mechanics, mechanical_dt_limit
-from gel_errors import ParameterError, require_finite
 from gels.simulation import Callback, Simulation, steps_of
+from gels.step_ranges import (CHECK_EVERY, DT, LIMIT_EVERY, LIMIT_PHI_CHANGE, MECHANICS_SUBSTEPS,
+                              SAFETY)
 from gels.threads import threads_for
 
 
@@ -41,29 +42,13 @@ class SingleGelStepper:
     def __init__(self, gel, dt, *, mechanics_substeps=1, safety=0.5, check_every=1,
                  limit_every=200, limit_phi_change=None, label="gel 0"):
         self.gel = gel
-        self.dt = require_finite("dt", dt)
-        if self.dt <= 0.0:
-            raise ParameterError("dt", dt, "dt > 0")
-        if mechanics_substeps != "auto":
-            if isinstance(mechanics_substeps, bool) or int(mechanics_substeps) != mechanics_substeps \
-                    or int(mechanics_substeps) < 1:
-                raise ParameterError("mechanics_substeps", mechanics_substeps,
-                                     "an integer >= 1 or 'auto'")
-            mechanics_substeps = int(mechanics_substeps)
-        self.mechanics_substeps = mechanics_substeps
-        self.safety = require_finite("safety", safety)
-        if not 0.0 < self.safety <= 1.0:
-            raise ParameterError("safety", safety, "0 < safety <= 1")
-        for name, value in (("check_every", check_every), ("limit_every", limit_every)):
-            if int(value) != value or int(value) < 1:
-                raise ParameterError(name, value, "an integer >= 1")
-        self.check_every = int(check_every)
-        self.limit_every = int(limit_every)
+        self.dt = DT.check(dt)
+        self.mechanics_substeps = MECHANICS_SUBSTEPS.check(mechanics_substeps, "mechanics_substeps")
+        self.safety = SAFETY.check(safety)
+        self.check_every = CHECK_EVERY.check(check_every, "check_every")
+        self.limit_every = LIMIT_EVERY.check(limit_every, "limit_every")
         if limit_phi_change is not None:
-            limit_phi_change = require_finite("limit_phi_change", limit_phi_change)
-            if not 0.0 < limit_phi_change < 1.0:
-                raise ParameterError("limit_phi_change", limit_phi_change,
-                                     "0 < limit_phi_change < 1, or None (off)")
+            limit_phi_change = LIMIT_PHI_CHANGE.check(limit_phi_change)
         self.limit_phi_change = limit_phi_change
         self._phi_at_limit = None
         self.limit_estimates = 0

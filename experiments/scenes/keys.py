@@ -28,15 +28,17 @@ from __future__ import annotations
 import inspect
 from dataclasses import dataclass
 
-from chemotaxis.contact import Contact
+from chemotaxis.contact import ADHESION_DEPTH, ADHESION_RANGE, CUTOFF, STIFFNESS, Contact
 from chemotaxis.exchange import DIRECT_EXCHANGE_RANGE
 from gel_errors import ParameterError
-from gel_errors.keys import above, anything, at_least, between, key, one_of, real
+from gel_errors.keys import above, anything, between, key, one_of, real
 from gels.bz import BZKeys
 from gels.bz_params import BZParams
 from gels.filaments import FilamentKeys
+from gels.light import T_OFF, T_ON
 from gels.params import GelParams, InJoules
 from gels.sp import SPKeys
+from gels.step_ranges import CHECK_EVERY, DT, LIMIT_EVERY, LIMIT_PHI_CHANGE, MECHANICS_SUBSTEPS
 from gels.thermal import ThermalKeys
 from solution_field.grid import DIFFUSIVITY_RANGE
 
@@ -316,11 +318,9 @@ class LightSwitch:
     (:class:`gels.light.SwitchedLight`; the pattern's keys are the arguments of its class,
     chosen by ``kind``)."""
 
-    t_on: float = key(0.0, unit="T0", kind=real, test=at_least(0.0), allowed="t_on >= 0",
-                      meaning="the light shines for t_on < t <= t_off: the state at t_on "
+    t_on: float = key(0.0, unit="T0", within=T_ON, meaning="the light shines for t_on < t <= t_off: the state at t_on "
                       "is the dark run's (0: on from the start)")
-    t_off: float | None = key(None, unit="T0", kind=real, allowed="t_off > t_on, or none "
-                              "(checked by gels.light.SwitchedLight)", default_text="never",
+    t_off: float | None = key(None, unit="T0", within=T_OFF, default_text="never",
                               meaning="the time after which it is dark again")
 
 
@@ -343,54 +343,49 @@ _CONTACT = {name: p.default for name, p in inspect.signature(Contact).parameters
 
 @dataclass(frozen=True, kw_only=True)
 class ContactTable:
-    """``[contact]``; :class:`chemotaxis.contact.Contact` checks the values (the cutoff
-    against the box)."""
+    """``[contact]``: the ranges are :class:`chemotaxis.contact.Contact`'s, which checks
+    them again (the cutoff against the box)."""
 
-    cutoff: float = key(_CONTACT["cutoff"], unit="L0",
-                        allowed="0 < cutoff <= half the smaller side of the box",
+    cutoff: float = key(_CONTACT["cutoff"], unit="L0", within=CUTOFF,
                         meaning="the range of the repulsion")
-    stiffness: float = key(_CONTACT["stiffness"], unit="1", allowed="> 0",
+    stiffness: float = key(_CONTACT["stiffness"], unit="1", within=STIFFNESS,
                            meaning="the strength of the repulsion")
-    adhesion_depth: float = key(_CONTACT["adhesion_depth"], unit="1",
-                                allowed="0 <= depth <= 0.01 (0: no adhesion)",
+    adhesion_depth: float = key(_CONTACT["adhesion_depth"], unit="1", within=ADHESION_DEPTH,
                                 meaning="depth of the adhesive well between gels, per surface "
                                 "node (a sensitivity)")
-    adhesion_range: float = key(_CONTACT["adhesion_range"], unit="L0",
-                                allowed="0 < range <= 5",
+    adhesion_range: float = key(_CONTACT["adhesion_range"], unit="L0", within=ADHESION_RANGE,
                                 meaning="width of the adhesive well beyond the cutoff")
 
 
 _INTERVAL = dict(unit="T0", kind=interval, test=above(0.0), allowed="an interval > 0 (T0)")
-_STEPS = dict(unit="steps", allowed="an integer >= 1")
-_SUBSTEPS = dict(allowed="an integer >= 1 or 'auto'",
-                 meaning="sub-steps of the node move per step (the 'heun' and 'euler' steps; "
+_SUBSTEPS = dict(within=MECHANICS_SUBSTEPS, meaning="sub-steps of the node move per step (the 'heun' and 'euler' steps; "
                  "the symmetric step's RKC2 move takes its own stages)")
 
 
 @dataclass(frozen=True, kw_only=True)
 class RunTimes:
     """The keys every ``[run]`` has; :func:`experiments.runs.checks.check_run_times` adds
-    ``dt <= t_end``."""
+    ``dt <= t_end``.  The step's ranges are :mod:`gels.step_ranges`, which the lone-gel
+    stepper and the world check with."""
 
-    dt: float = key(unit="T0", kind=real, test=above(0.0), allowed="a time step > 0 (T0)",
-                    meaning="the time step")
+    dt: float = key(unit="T0", within=DT, meaning="the time step")
     t_end: float = key(100.0, unit="T0", kind=real, test=above(0.0),
                        allowed="an end time > 0 (T0)", meaning="the end time")
     record_every: float = key(1.0, **_INTERVAL, meaning="the interval of the records")
     snapshot_every: float | None = key(None, **_INTERVAL, meaning="the interval of full snapshots")
-    check_every: int = key(1, **_STEPS, meaning="how often the state is checked")
+    check_every: int = key(1, unit="steps", within=CHECK_EVERY,
+                           meaning="how often the state is checked")
 
 
 @dataclass(frozen=True, kw_only=True)
 class LoneRun(RunTimes):
     """A lone gel's ``[run]`` (:class:`gels.stepping.SingleGelStepper` checks the steps)."""
 
-    dt: float = key(0.1, unit="T0", kind=real, test=above(0.0), allowed="a time step > 0 (T0)",
-                    meaning="the time step")
+    dt: float = key(0.1, unit="T0", within=DT, meaning="the time step")
     mechanics_substeps: object = key(1, **_SUBSTEPS)
-    limit_every: int = key(200, **_STEPS, meaning="how often the time-step limits are re-estimated")
-    limit_phi_change: float | None = key(None, unit="1", allowed="0 < limit_phi_change < 1, or "
-                                         "none (off)", meaning="re-estimate the limits whenever "
+    limit_every: int = key(200, unit="steps", within=LIMIT_EVERY,
+                           meaning="how often the time-step limits are re-estimated")
+    limit_phi_change: float | None = key(None, unit="1", within=LIMIT_PHI_CHANGE, meaning="re-estimate the limits whenever "
                                          "an element's phi moved this much")
 
 
@@ -398,14 +393,13 @@ class LoneRun(RunTimes):
 class WorldRun(RunTimes):
     """A world's ``[run]`` (:class:`chemotaxis.world.World` checks the step's keys)."""
 
-    dt: float = key(0.02, unit="T0", kind=real, test=above(0.0), allowed="a time step > 0 (T0)",
-                    meaning="the time step (the shipped world scenes set 0.125, the squares "
+    dt: float = key(0.02, unit="T0", within=DT, meaning="the time step (the shipped world scenes set 0.125, the squares "
                     "of 8^3 and 10^3-element gels 0.0625)")
     coupling: str = key("symmetric", allowed=f"one of {', '.join(COUPLINGS)}",
                         meaning="the world step: the second-order palindrome of RKC2 node "
                         "move and IMEX chemistry, or the earlier first-order steps")
     mechanics_substeps: object = key("auto", **_SUBSTEPS)
-    limit_every: int | None = key(None, **_STEPS, default_text="every 12.5 T0 with the "
+    limit_every: int | None = key(None, unit="steps", within=LIMIT_EVERY, default_text="every 12.5 T0 with the "
                                   "symmetric step, 500 steps otherwise",
                                   meaning="how often the time-step limits are re-estimated")
     frame_every: float | None = key(None, **_INTERVAL, meaning="the interval of movie frames")
