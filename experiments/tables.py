@@ -96,6 +96,12 @@ def raise_usage(args, message: str):
     args.parser.error(message)
 
 
+def _span(p, flag: str, default: float, what: str) -> None:
+    """An option that takes a span of time > 0 (T0), with its default in its help."""
+    p.add_argument(flag, type=SPAN, default=default, metavar="T",
+                   help=f"{what} (default {default:g} T0)")
+
+
 def _add_campaign(sub):
     p = sub.add_parser("campaign", help="the assembly rule's classes per seed, the outcome "
                        "table and the classes against time, or two ensembles side by side",
@@ -114,14 +120,10 @@ def _add_campaign(sub):
     p.add_argument("--need", type=COUNT, default=SETTLED_NEEDED, metavar="N",
                    help=f"settled replicas the campaign needs before it stops (default "
                         f"{SETTLED_NEEDED})")
-    p.add_argument("--lag", type=SPAN, default=SETTLE_LAG, metavar="T",
-                   help=f"a seed is settled when its class at the end is the one T before "
-                        f"(default {SETTLE_LAG:g} T0)")
-    p.add_argument("--first", type=SPAN, default=TIMELINE_FIRST, metavar="T",
-                   help=f"the first window's end of the classes against time (default "
-                        f"{TIMELINE_FIRST:g} T0)")
-    p.add_argument("--step", type=SPAN, default=TIMELINE_STEP, metavar="T",
-                   help=f"the step between the windows' ends (default {TIMELINE_STEP:g} T0)")
+    _span(p, "--lag", SETTLE_LAG, "a seed is settled when its class at the end is the one T "
+          "before")
+    _span(p, "--first", TIMELINE_FIRST, "the first window's end of the classes against time")
+    _span(p, "--step", TIMELINE_STEP, "the step between the windows' ends")
     p.add_argument("--no-timeline", action="store_true", help="leave out the classes against time")
     p.add_argument("--no-old", action="store_true", help="leave out the old rules' columns")
     p.add_argument("--figures", default=None, metavar="DIR",
@@ -149,12 +151,8 @@ def _add_light(sub):
     p.add_argument("--and", dest="more", action="append", nargs="+", default=[],
                    metavar="T_ON DARK LIT", help="another set of rings: its light's t_on, its "
                    "dark ensemble and its lit ones, in the first set's order (repeatable)")
-    p.add_argument("--before", type=SPAN, default=BEFORE, metavar="T",
-                   help=f"the span before the light that gives the rate before (default "
-                        f"{BEFORE:g} T0)")
-    p.add_argument("--settle", type=SPAN, default=SETTLE, metavar="T",
-                   help=f"the span after the light left out of the rate after (default "
-                        f"{SETTLE:g} T0)")
+    _span(p, "--before", BEFORE, "the span before the light that gives the rate before")
+    _span(p, "--settle", SETTLE, "the span after the light left out of the rate after")
     p.set_defaults(table=_light, parser=p)
 
 
@@ -167,8 +165,7 @@ def _add_firing(sub):
     p.add_argument("folders", nargs="+", metavar="FOLDER", help="ensemble folders")
     p.add_argument("--extended-by", action="append", default=[], metavar="DIR",
                    help=EXTENDED_HELP)
-    p.add_argument("--window", type=SPAN, default=FIRING_WINDOW, metavar="T",
-                   help=f"the last span read (default {FIRING_WINDOW:g} T0)")
+    _span(p, "--window", FIRING_WINDOW, "the last span read")
     p.add_argument("--every", type=COUNT, default=1, metavar="N",
                    help="read every N-th record only (an integer >= 1)")
     p.add_argument("--offset", type=bounded(int, lambda k: k >= 0, "an integer >= 0"),
@@ -190,8 +187,7 @@ def _add_screen(sub):
                        "speed, the ring's state, the closed assembly and the assembly rule's "
                        "classes, the cost; with --figure, R against time per point.")
     p.add_argument("folders", nargs="+", metavar="FOLDER", help="the points' ensemble folders")
-    p.add_argument("--window", type=SPAN, default=2000.0, metavar="T",
-                   help="the last window the states are read over (default 2000 T0)")
+    _span(p, "--window", 2000.0, "the last window the states are read over")
     p.add_argument("--figure", default=None, metavar="PATH", help="draw R against time here")
     p.set_defaults(table=_screen, parser=p)
 
