@@ -15,7 +15,7 @@ import time
 
 import numba
 
-from studies.bench.suite.checkpoint import load_world
+from studies.bench.checkpoint import load_world
 
 
 def main(argv=None):
