@@ -8,7 +8,8 @@ manifest does not mark done, unreadable files and runs stopped early are left ou
 each with its reason, and the text says how many (:mod:`analysis.selection`).
 Per-replica figures (trajectories, Theta(t), v(t) over the last periods, frequency and
 phase behind gel 0 against time in sliding windows when the gels oscillate, the floor
-snapshot when present) are written next to each file as
+snapshot when present, and for runs of several gels with snapshots of the gels the top
+views at early, middle and late times) are written next to each file as
 ``<stem>[_seed<N>]_<kind>.png``; the ensemble figures (outcome bars, frequency
 histogram) as ``analysis_outcomes.png`` and ``analysis_frequency.png`` in the folder
 of the first file, or all of them in ``out_dir`` if given.
@@ -39,6 +40,7 @@ import numpy as np
 import xarray as xr
 
 from gel_errors import ParameterError
+from analysis.many_gel_figures import has_gel_snapshots, plot_top_views
 from analysis.outcomes import ReplicaOutcome, classify, ensemble_outcomes
 from analysis.plots import (plot_floor_snapshot, plot_frequency_histogram, plot_frequency_time,
                             plot_outcomes, plot_phase_time, plot_rotation_angle,
@@ -69,6 +71,10 @@ def _replica_figures(ds: xr.Dataset, source: Path, stem: str, folder: Path) -> l
             written.append(target)
     target = folder / f"{stem}_snapshot.png"
     if plot_floor_snapshot(source, target, run=ds) is not None:
+        written.append(target)
+    if ds.sizes.get("gel", 1) >= 2 and has_gel_snapshots(source):
+        target = folder / f"{stem}_top_views.png"
+        plot_top_views(source, target)
         written.append(target)
     return written
 

@@ -127,7 +127,8 @@ def _add_campaign(sub):
     p.add_argument("--no-timeline", action="store_true", help="leave out the classes against time")
     p.add_argument("--no-old", action="store_true", help="leave out the old rules' columns")
     p.add_argument("--figures", default=None, metavar="DIR",
-                   help="folder for the classes-against-time figures")
+                   help="folder for the classes-against-time figures (rows and colonies: "
+                        "the clusters against time)")
     rule = p.add_argument_group("the rule's thresholds (analysis.assembly; each checked)")
     defaults = AssemblyRule()
     for name in AssemblyRule.names():
