@@ -5,7 +5,9 @@ Each case is a command of :mod:`studies.bench.checkpoint` (a checkpoint) or
 old or the new checkout, one repeat per run, old and new alternated ``--rounds`` times so
 a drifting machine load hits both alike.  Prints every run's line (with its load
 average), then per case the medians of T0 per minute, their spread, and the ratio of the
-medians.  ``--pair`` also runs two copies of each side at once (the two workers of an
+medians; for a checkpoint, the lines of the mechanics passes' fraction of the machine's
+ceiling follow each run's line (:func:`studies.bench.checkpoint.ceiling_line`, in code
+that has it).  ``--pair`` also runs two copies of each side at once (the two workers of an
 ensemble), and turns their T0 per minute into replicas of ``--replica-t0`` per hour::
 
     python -m studies.bench.versus --old /path/to/old/checkout \\
@@ -42,7 +44,9 @@ def _command(case, threads):
 def _rate(case, out):
     if case[0] == "checkpoint":
         lines = [line for line in out.splitlines() if " T0/min " in line]
-        return float(RATE.search(lines[-1]).group(1)), lines[-1].strip()
+        # the mechanics passes against the machine's ceiling, in code that measures it
+        passes = [line.rstrip() for line in out.splitlines() if " pass: " in line]
+        return float(RATE.search(lines[-1]).group(1)), "\n".join([lines[-1].strip(), *passes])
     for line in out.splitlines():  # bench_world's row: scene gels elements cells dt sub s/T0 T0/min
         tokens = line.split()
         if case[1] in tokens[:2]:
