@@ -25,7 +25,8 @@ end and ``lag`` before, settled when the partition is the same, the largest clus
 distance from the box centre and its body turn, the rings of four and the pinwheels; the
 clusters against time (consecutive windows of 1000 T0) with the largest cluster and the
 number of clusters averaged over seeds (min-max); every ring's verdict; the pinwheels per
-replica as a histogram; and the settled count against ``need``; with a folder of figures,
+replica as a histogram; the settled count against ``need``; whether waves run along each
+cluster in a line, from the gels' firing order (:mod:`analysis.chain_waves`); with a folder of figures,
 every seed's clusters against time as ``<figures>/<folder>_clusters.png``.
 
 :func:`pair_report` sets two ensembles side by side: of different scenes (a wall scene
@@ -108,9 +109,11 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     """The report of a folder of rows or colonies (any number of gels but four): the N-gel
     rule of :mod:`analysis.many_gels` per seed, the clusters against time with their spread
     over seeds, the rings of four at the end, the pinwheels per replica and the settled
-    count (the same cluster partition at the end and ``lag`` before); with a folder of
+    count (the same cluster partition at the end and ``lag`` before), and the waves along every
+cluster in a line (:func:`analysis.chain_waves.chain_waves_text`); with a folder of
     ``figures``, the figure of every seed's clusters against time,
     ``<figures>/<folder>_clusters.png`` (:func:`analysis.many_gel_figures.plot_cluster_timeline`)."""
+    from analysis.chain_waves import chain_waves_text
     from analysis.many_gels import campaign_text, classify_clusters
     results = [classify_clusters(ds, rule, lag=lag, label=f"seed {seed}") for seed, ds in replicas]
     sizes = sorted({int(ds.sizes["gel"]) for _, ds in replicas})
@@ -119,6 +122,9 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
              f"{'/'.join(map(str, sizes))} gels, up to {t_end:.0f} T0", ""]
     parts += [f"- {note}" for note in notes] + ([""] if notes else [])
     parts.append(campaign_text(results, need, rule))
+    waves = chain_waves_text(replicas, results)
+    if waves:
+        parts += ["", waves]
     if figures:
         from analysis.many_gel_figures import plot_cluster_timeline
         target = Path(figures) / f"{Path(folder).name}_clusters.png"
