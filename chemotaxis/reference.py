@@ -171,7 +171,7 @@ def handover_reference(U, element_volume, element_phi, element_centroid, covered
 
 def direct_exchange_reference(world, direct):
     """The direct exchange between touching gels in numpy, gel by gel and face by face:
-    the oracle of :func:`chemotaxis.batch_exchange.batch_direct_exchange`.  Adds into
+    the oracle of :func:`chemotaxis.batch.exchange.batch_direct_exchange`.  Adds into
     ``direct`` (the stacked per-element source) from the world's last exchange (its
     statuses, probe cells, labels, ``ut`` and geometry), the conductance times the world's
     ``direct_exchange``."""
@@ -202,7 +202,7 @@ def direct_exchange_reference(world, direct):
 
 def near_pairs_reference(boxes, margin):
     """Every gel pair ``a < b`` whose boxes ``(n, 6)`` come within ``margin`` on every axis,
-    by comparing all pairs (the numpy form of :func:`chemotaxis.contact_geometry.near_gel_pairs`);
+    by comparing all pairs (the numpy form of :func:`chemotaxis.contact.geometry.near_gel_pairs`);
     a box that is not finite meets none."""
     boxes = np.asarray(boxes, dtype=np.float64)
     n = boxes.shape[0]
@@ -264,7 +264,7 @@ def core_forces_reference(world, y):
 
 def implicit_stage_reference(world, r, c, mob, tol=1e-13, rounds=4, iterations=40):
     """``z`` with ``z = r + c D F_core(z)``, ``D = mob``: the algorithm of
-    :func:`chemotaxis.move_kernel.rkc_move`'s stage solve in numpy, brute force and dense.
+    :func:`chemotaxis.batch.move.rkc_move`'s stage solve in numpy, brute force and dense.
     Rounds of Newton's iteration with the pairs of the last brute-force search held (each
     node with its closest triangle, the force a smooth function of the nodes), the
     Gauss-Newton matrix ``I + c D K`` assembled densely on the nodes the pairs touch and

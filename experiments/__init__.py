@@ -16,10 +16,7 @@ issue 31 still import under their old names (:data:`MOVED`), as the new modules.
 
 from __future__ import annotations
 
-import importlib
-import importlib.abc
-import importlib.util
-import sys
+from gel_errors.moved import answer_old_names
 
 #: old module name -> the module that holds it now (issue 31)
 MOVED = {
@@ -50,24 +47,4 @@ MOVED = {
     "experiments.output_size": "experiments.files",
 }
 
-
-class _Moved(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Imports an old module name as the module that holds it now (the same object).
-
-    First on ``sys.meta_path``, so that no other copy of the package (an editable install
-    of another work tree) answers an old name with an old file; it answers nothing else."""
-
-    def find_spec(self, name, path=None, target=None):
-        return importlib.util.spec_from_loader(name, self) if name in MOVED else None
-
-    def create_module(self, spec):
-        module = importlib.import_module(MOVED[spec.name])
-        self._spec = module.__spec__  # the import machinery sets the old name's spec
-        return module
-
-    def exec_module(self, module):
-        module.__spec__ = self._spec
-
-
-if not any(isinstance(finder, _Moved) for finder in sys.meta_path):
-    sys.meta_path.insert(0, _Moved())
+answer_old_names(MOVED)

@@ -1,7 +1,7 @@
 """The arithmetic of an element pass, on blocks of elements laid out for SIMD.
 
 Every mechanics pass (the lone gel's :func:`gels.mechanics.element_forces`, the world's
-:func:`chemotaxis.batch_mechanics.batch_mechanics`) works on :data:`BLOCK` elements at a
+:func:`chemotaxis.batch.mechanics.batch_mechanics`) works on :data:`BLOCK` elements at a
 time.  Their corners are gathered once into a block ``d (8, 3, BLOCK)``: corner ``l``,
 axis ``a``, element ``i`` of the block, relative to the element's first node (its
 position is kept in ``origin (3, BLOCK)``).  Each formula below is then a loop over the

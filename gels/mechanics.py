@@ -82,7 +82,7 @@ def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_
     element m is ``pi_coeff[m] * pi_scale`` when ``pi_coeff`` is not empty.
 
     A lone gel's element pass (:func:`element_forces`); the world's one-pass
-    :func:`chemotaxis.batch_mechanics.batch_mechanics` calls the same pieces.
+    :func:`chemotaxis.batch.mechanics.batch_mechanics` calls the same pieces.
 
     Equation: docs/model.md, "Gel geometry", "Pressure" and "Forces".
     """

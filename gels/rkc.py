@@ -190,7 +190,7 @@ def imex_rkc_step(y0, h, s, explicit, implicit, solve):
               + c1 h F_I(W_j),      j = 2 .. s
 
     The plain reference of the world's implicit-contact move
-    (:func:`chemotaxis.move_kernel.rkc_move`)."""
+    (:func:`chemotaxis.batch.move.rkc_move`)."""
     c1, mu, nu, mut, gt, kap, lam, rho = imex_coefficients(s)
     fe0 = explicit(y0)
     fi0 = implicit(y0)

@@ -49,7 +49,7 @@ class DieAfterCheckpoint(_Fault):
     """The replica exits right after its first checkpoint is saved."""
 
     def install(self) -> None:
-        import chemotaxis.checkpoint as checkpoint_module
+        import chemotaxis.output.checkpoint as checkpoint_module
 
         save = checkpoint_module.save_checkpoint
 

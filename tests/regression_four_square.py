@@ -18,7 +18,7 @@ OVERRIDES = ["run.t_end=4.0", "run.record_every=0.5", "gel.shape=[5,5,5]", "run.
 def short_run():
     from experiments.scenes import load_scene
     from experiments.scenes.world import build_world
-    from chemotaxis.recording import RunRecorder
+    from chemotaxis.output.recording import RunRecorder
     _, scene, _ = load_scene("four-square", OVERRIDES)
     world, run = build_world(scene, seed=1)
     rec = RunRecorder(world)

@@ -78,7 +78,7 @@ def run_case(name):
 
 def write(new_checkpoint=False, made_by=None):
     import numba
-    from chemotaxis.checkpoint import save_checkpoint
+    from chemotaxis.output.checkpoint import save_checkpoint
     arrays = {}
     for name in CASES:
         states = []
@@ -97,7 +97,7 @@ def write(new_checkpoint=False, made_by=None):
         world.run(RESUME_AT)
         save_checkpoint(CHECKPOINT, world, None, {"made_by": made_by})
     else:  # continue the stored one with this code
-        from chemotaxis.checkpoint import load_checkpoint
+        from chemotaxis.output.checkpoint import load_checkpoint
         world = load_checkpoint(CHECKPOINT)[0]
     world.run(RESUME_END)
     for key, value in state_of(world).items():

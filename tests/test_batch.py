@@ -214,7 +214,7 @@ def test_batched_world_is_bitwise_the_same_on_one_and_on_all_threads(monkeypatch
 
 
 def test_thread_chooser_takes_the_faster_count_and_probes_less_while_one_thread_wins():
-    from gels.threads import ThreadChooser
+    from chemotaxis.batch.threads import ThreadChooser
 
     def drive(chooser, times, steps):
         used = []
@@ -263,7 +263,7 @@ def test_direct_exchange_kernel_is_the_numpy_loop_and_conserves():
     """Two gels whose faces touch (0.3 apart): after an exchange, the compiled direct
     exchange adds what the numpy loop adds, to round-off; some faces exchange; the amounts
     moved sum to zero."""
-    from chemotaxis.batch_exchange import batch_direct_exchange
+    from chemotaxis.batch.exchange import batch_direct_exchange
     from chemotaxis.reference import direct_exchange_reference
     world = _world()
     world.run(0.2)

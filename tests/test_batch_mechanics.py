@@ -5,7 +5,7 @@ nearest distance the contact search reports, and the move's contact charge built
 import numpy as np
 import pytest
 
-from chemotaxis.batch_mechanics import FORCES, FULL, PRESSURE, batch_mechanics
+from chemotaxis.batch.mechanics import FORCES, FULL, PRESSURE, batch_mechanics
 from chemotaxis.contact import Contact
 from chemotaxis.world import NEAR_GUARD, World
 from gels import Gel, GelParams, box_mesh, reference

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from chemotaxis.checkpoint import checkpoint_path, final_state_path
+from chemotaxis.output.checkpoint import checkpoint_path, final_state_path
 from experiments.cli import main
 from experiments.ensembles.runner import read_manifest, run_ensemble
 from experiments.runs.branch import branch_checkpoint, branch_problems

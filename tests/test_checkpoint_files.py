@@ -4,7 +4,7 @@ import pickle
 
 import pytest
 
-from chemotaxis.checkpoint import FORMAT, MAGIC, CheckpointError, load_checkpoint, save_checkpoint
+from chemotaxis.output.checkpoint import FORMAT, MAGIC, CheckpointError, load_checkpoint, save_checkpoint
 from experiments.cli import main
 
 

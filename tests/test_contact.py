@@ -7,8 +7,8 @@ import gels
 from gel_errors import ParameterError, StabilityError
 from gels.mesh import surface_triangles
 from chemotaxis.contact import Contact
-from chemotaxis.contact_kernels import points_against_surface
-from chemotaxis.contact_geometry import (bounding_box, check_no_overlap, ray_winding,
+from chemotaxis.contact.kernels import points_against_surface
+from chemotaxis.contact.geometry import (bounding_box, check_no_overlap, ray_winding,
                                          surface_nodes, triangle_boxes)
 from chemotaxis.reference import (point_triangle_contacts, reference_forces,
                                   winding_number_reference)
@@ -360,7 +360,7 @@ def test_bad_adhesion_parameters_name_the_parameter(kwargs, name):
 def _brute_points_against_surface(pos_a, pos_b, tris, cutoff, stiffness, depth, width):
     """Every point of ``pos_a`` against every triangle of B in ascending order, the kernel's
     rule (closest within the reach, ties to the lower index) and its scatter order."""
-    from chemotaxis.contact_kernels import _contact_with_triangle, pair_force
+    from chemotaxis.contact.kernels import _contact_with_triangle, pair_force
     reach = cutoff + width if depth > 0.0 else cutoff
     force_a, force_b = np.zeros_like(pos_a), np.zeros_like(pos_b)
     pairs, energy, nearest = 0, 0.0, np.inf
@@ -387,7 +387,7 @@ def _brute_points_against_surface(pos_a, pos_b, tris, cutoff, stiffness, depth, 
 def test_the_pruned_narrow_phase_finds_what_measuring_every_triangle_finds_to_the_bit():
     """Points far from the origin and within 1e-8 L0 of a face, or just off an edge where
     two faces are equally near to round-off: the triangle the kernel skips by its box
-    (chemotaxis.contact_kernels.PRUNE_TOLERANCE) is never one that measuring would pick."""
+    (chemotaxis.contact.kernels.PRUNE_TOLERANCE) is never one that measuring would pick."""
     rng = np.random.default_rng(11)
     for noise in (0.1, 0.0):  # distorted, and flat faces whose boxes are their distances
         _assert_pruned_search_is_exhaustive(rng, _gel_positions((31.0, 40.0, 0.0), rng, noise))

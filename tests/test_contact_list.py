@@ -1,4 +1,4 @@
-"""The contact's neighbour list and its broad phase (chemotaxis.contact_list).
+"""The contact's neighbour list and its broad phase (chemotaxis.contact.neighbour_list).
 
 The list keeps, for every surface node near another gel, the triangles that could come
 within the contact's reach while no node moves more than the skin; evaluated there, it
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import gels
-from chemotaxis.contact_geometry import gel_boxes, near_gel_pairs, surface_nodes
-from chemotaxis.contact_kernels import contact_forces
-from chemotaxis.contact_list import (DEFAULT_SKIN, build_list, ensure_list, list_forces,
+from chemotaxis.contact.geometry import gel_boxes, near_gel_pairs, surface_nodes
+from chemotaxis.contact.kernels import contact_forces
+from chemotaxis.contact.neighbour_list import (DEFAULT_SKIN, build_list, ensure_list, list_forces,
                                      list_valid)
 from chemotaxis.reference import near_pairs_reference, reference_forces
 from gels.mesh import surface_triangles
@@ -211,7 +211,7 @@ def test_the_binned_ray_winding_counts_what_the_plain_one_counts():
     """Points around and inside a distorted gel, some on its nodes and the midpoints of its
     edges (the tie rules): the same winding numbers, and those of the solid-angle
     reference where a point is not on the surface."""
-    from chemotaxis.contact_geometry import ray_winding, ray_winding_binned
+    from chemotaxis.contact.geometry import ray_winding, ray_winding_binned
     from chemotaxis.reference import winding_number_reference
     rng = np.random.default_rng(8)
     for trial in range(4):

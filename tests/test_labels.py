@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from chemotaxis.labels import relabel, relabel_reference
+from chemotaxis.world.labels import relabel, relabel_reference
 from chemotaxis.occupancy import cells_inside_surface, cells_inside_surfaces
 from gels import box_mesh
 from gels.mesh import surface_triangles

@@ -1,4 +1,4 @@
-"""The symmetric step's node move in one compiled call (chemotaxis.move_kernel).
+"""The symmetric step's node move in one compiled call (chemotaxis.batch.move).
 
 The explicit move is the Python stage loop (:meth:`RKCMove.rkc_step`) to the bit, with
 and without contact and across a rebuild of the neighbour list inside the move; the move

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from chemotaxis.checkpoint import checkpoint_path
+from chemotaxis.output.checkpoint import checkpoint_path
 from experiments.cli import main
 from experiments.runs.run import run_scene
 from experiments.runs.stopping import RunInterrupted

@@ -153,7 +153,7 @@ def _signal_mid_step(monkeypatch, at_step, signum=signal.SIGINT):
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_run_resumed_after_a_signal_mid_step_is_bit_identical(tmp_path, monkeypatch, signum):
-    from chemotaxis.checkpoint import checkpoint_path
+    from chemotaxis.output.checkpoint import checkpoint_path
     from experiments.runs.stopping import RunInterrupted
     # dt pinned: the step numbers below are times at dt = 0.02
     over = ["run.t_end=3.0", "run.snapshot_every=1.0", "run.record_every=0.5", "run.dt=0.02"]

@@ -64,6 +64,6 @@ def test_every_table_reads_its_own_defaults(table):
 
 
 def test_the_page_lists_the_couplings_the_world_accepts():
-    from chemotaxis.world import COUPLINGS
+    from chemotaxis.steppers import COUPLINGS
 
     assert scene_keys.COUPLINGS == COUPLINGS

@@ -9,8 +9,8 @@ from gels.bz_reaction import amounts_state_ok, check_reaction_state
 from gels.checks import check_mechanics
 from gel_errors import StabilityError
 from gels.mesh import surface_triangles
-from chemotaxis.contact_geometry import check_no_overlap
-from chemotaxis.state_checks import all_finite, mechanics_ok, overlap_free
+from chemotaxis.contact.geometry import check_no_overlap
+from chemotaxis.batch.state_checks import all_finite, mechanics_ok, overlap_free
 
 MESH = gels.box_mesh((4, 4, 4))
 TRIS = surface_triangles(MESH)

@@ -11,7 +11,7 @@ import numba
 import numpy as np
 import pytest
 
-from chemotaxis.checkpoint import load_checkpoint
+from chemotaxis.output.checkpoint import load_checkpoint
 from tests.stepper_reference import (CASES, CHECKPOINT, CHECKPOINT_MADE_BY, REFERENCE,
                                      RESUME_END, run_case, state_of)
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from chemotaxis.reference import point_triangle_contacts
-from chemotaxis.recording import RunRecorder
-from chemotaxis.surface_gap import EXACT_RANGE, GelSurface, surface_gaps
+from chemotaxis.output.recording import RunRecorder
+from chemotaxis.output.surface_gap import EXACT_RANGE, GelSurface, surface_gaps
 from experiments.scenes.world import build_world
 from gels import box_mesh
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from chemotaxis.contact import Contact
-from chemotaxis.contact_geometry import check_no_overlap
+from chemotaxis.contact.geometry import check_no_overlap
 from chemotaxis.world import World
 from gels import Gel, GelParams, box_mesh
 from gels.bz import BZChemistry

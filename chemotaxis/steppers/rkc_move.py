@@ -3,7 +3,7 @@
 The recursion is :func:`gels.rkc.rkc_step`'s (Verwer, Hundsdorfer and Sommeijer, Numer.
 Math. 88, 315, 1998; docs/model.md, "Coupled step"), with the world's force-only
 mechanics pass as the right-hand side at each stage.  A move is one compiled call
-(:func:`chemotaxis.move_kernel.rkc_move`: every stage with its contact forces from the
+(:func:`chemotaxis.batch.move.rkc_move`: every stage with its contact forces from the
 contact's neighbour list and the stage combination).  When the contact's repulsive core
 can act during the move, the core is implicit (the IMEX RKC2 of
 :func:`gels.rkc.imex_coefficients`), and the stage count covers the gels' own rate and
@@ -18,8 +18,8 @@ import math
 
 import numpy as np
 
-from chemotaxis.contact_list import empty_list
-from chemotaxis.move_kernel import IMPLICIT_FAILED, N_COUNTS, rkc_move
+from chemotaxis.batch.move import IMPLICIT_FAILED, N_COUNTS, rkc_move
+from chemotaxis.contact.neighbour_list import empty_list
 from chemotaxis.steppers.base import work_arrays
 from gels.rkc import coefficients as rkc_coefficients, imex_coefficients, stages_for
 from gels.rkc import imex_rkc_step
@@ -50,7 +50,7 @@ class RKCMove:
     #: treat the contact's repulsive core implicitly when it can act (false: the explicit
     #: move, its stages covering the contact's rate too, as before issue 40)
     implicit_contact = True
-    #: counts of the compiled moves (:data:`chemotaxis.move_kernel.N_COUNTS`; made on first
+    #: counts of the compiled moves (:data:`chemotaxis.batch.move.N_COUNTS`; made on first
     #: use): mechanics passes, contact evaluations, list builds, Newton and CG iterations,
     #: rounds, accepted jumps, failed implicit moves, the largest accepted residual, stages
     counts = None
@@ -104,7 +104,7 @@ class RKCMove:
         world.max_substeps_used = max(world.max_substeps_used, s * parts)
 
     def _run(self, world, h, parts, s, implicit):
-        """:func:`chemotaxis.move_kernel.rkc_move` on the world's arrays; returns its status."""
+        """:func:`chemotaxis.batch.move.rkc_move` on the world's arrays; returns its status."""
         b = world._batch
         shape = b.node_positions.shape
         work = work_arrays(self, "_work", 13, shape)
@@ -179,7 +179,7 @@ class RKCMove:
         the well, ``F_E = v - F_I`` from the world's force-only pass, and ``solve`` the
         stage equation (default :func:`chemotaxis.reference.implicit_stage_reference`)."""
         from chemotaxis.reference import core_forces_reference, implicit_stage_reference
-        from chemotaxis.move_kernel import move_mobility
+        from chemotaxis.batch.move import move_mobility
         b = world._batch
         mob = np.empty(b.node_positions.shape)
         move_mobility(_mech_of(b), mob)

@@ -1,7 +1,7 @@
 """Extending a finished ensemble to a later end time.
 
 Every replica of a world scene keeps its final state next to its file
-(``<replica>.nc.final.checkpoint``, :func:`chemotaxis.checkpoint.final_state_path`), and
+(``<replica>.nc.final.checkpoint``, :func:`chemotaxis.output.checkpoint.final_state_path`), and
 its manifest entry says so (``final_state``) together with the end time it reached
 (``end_time``).  Asked for a later end time, the runner resumes each done replica from
 that state (:func:`experiments.runs.run.run_scene` with ``resume=True``); the replica's file
@@ -39,7 +39,7 @@ def replica_end(entry: dict, end: float) -> float:
 def has_final_state(out_dir, entry: dict) -> bool:
     """Whether the replica of ``entry`` can be continued: its final state (or a
     checkpoint of an extension that was stopped) is next to its file."""
-    from chemotaxis.checkpoint import checkpoint_path, final_state_path
+    from chemotaxis.output.checkpoint import checkpoint_path, final_state_path
 
     out = Path(out_dir) / entry["file"]
     return final_state_path(out).is_file() or checkpoint_path(out).is_file()

@@ -56,7 +56,7 @@ def run_replica(scene, seed, overrides, out, t_end, checkpoint_every=None,
         numba.set_num_threads(1)
     from experiments.runs.run import run_scene
 
-    from chemotaxis.checkpoint import final_state_path
+    from chemotaxis.output.checkpoint import final_state_path
     from experiments.runs.run import resume_source
 
     out = Path(out)

@@ -14,7 +14,7 @@ copy of A that runs on in another file.
 Issue 29, item 6 lights a gel of a turning square from 6000 T0: branched from the dark
 ensemble at 6000 T0, each lit replica of 10^4 T0 runs 4000 T0 instead of 10^4.
 
-The branch is written as the new run's checkpoint (:mod:`chemotaxis.checkpoint`): the
+The branch is written as the new run's checkpoint (:mod:`chemotaxis.output.checkpoint`): the
 source's world with B's light attached to every gel B lights, the record so far, the
 segments of code that made it, and B's identity.  The run then resumes from it like any
 stopped run; its output and later checkpoints say where it branched from (the attribute
@@ -67,7 +67,7 @@ def branch_checkpoint(source, name: str, scene: dict, seed: int, out) -> Path:
     its ``run.t_end``) and ``seed`` into ``out`` continues the saved state ``source``;
     return its path.  :class:`~gel_errors.ParameterError` (``--branch-from``) when the
     two runs differ in more than :func:`branch_problems` allows."""
-    from chemotaxis.checkpoint import checkpoint_path, load_checkpoint, save_checkpoint
+    from chemotaxis.output.checkpoint import checkpoint_path, load_checkpoint, save_checkpoint
     from experiments.runs.resume import run_identity
     from experiments.scenes.world import build_world
 

@@ -1,6 +1,6 @@
 """A single gel in a bath (no solution grid): build it from a scene, run, record.
 
-The recording and the dataset are those of every run (:mod:`chemotaxis.recording`):
+The recording and the dataset are those of every run (:mod:`chemotaxis.output.recording`):
 the same time series as a world's for its one gel (a ``gel`` dimension of length 1),
 the u budget when the chemistry carries u, and the chemistry's own series.
 """
@@ -56,7 +56,7 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
                    progress=None, stop=None, before_run=None):
     """Run a lone-gel scene; return ``(dataset, groups, error)``.
 
-    The dataset has the layout of every run (:mod:`chemotaxis.recording`, one gel);
+    The dataset has the layout of every run (:mod:`chemotaxis.output.recording`, one gel);
     ``groups`` holds the netCDF group ``snapshots`` when ``run.snapshot_every`` asks for
     it; ``error`` is the :class:`StabilityError` that stopped the run, or None; the
     dataset holds everything recorded up to the stop either way.  ``progress(stepper)``
@@ -64,7 +64,7 @@ def run_single_gel(scene: dict, *, seed=None, scene_name="", scene_text="", over
     :class:`gels.simulation.Simulation`).  ``before_run(stepper, make_recorder,
     simulation)``, when given, is called once everything is built, before the first step.
     """
-    from chemotaxis.recording import RunRecorder
+    from chemotaxis.output.recording import RunRecorder
     from experiments.runs.common import run_attributes
 
     run = read_table(LoneRun, scene.get("run", {}), "run")

@@ -85,7 +85,7 @@ def resume_source(out) -> Path | None:
     """The state a resumed run on ``out`` continues from: ``<out>.checkpoint`` (a run
     that stopped), else ``<out>.final.checkpoint`` (a finished run that kept its final
     state), else None (the run starts afresh)."""
-    from chemotaxis.checkpoint import checkpoint_path, final_state_path
+    from chemotaxis.output.checkpoint import checkpoint_path, final_state_path
 
     for path in (checkpoint_path(out), final_state_path(out)):
         if path.exists():

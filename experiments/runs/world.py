@@ -37,8 +37,8 @@ from gels.simulation import Simulation, steps_of
 
 def _start(about, source, quiet):
     """``(world, recorder, run table, wall time before, extra attributes)``."""
-    from chemotaxis.checkpoint import load_checkpoint
-    from chemotaxis.recording import RunRecorder
+    from chemotaxis.output.checkpoint import load_checkpoint
+    from chemotaxis.output.recording import RunRecorder
     from experiments.world_scene import build_world
 
     identity = run_identity(about["name"], about["scene"], about["seed"])
@@ -72,7 +72,7 @@ def run_world(about, out, quiet, checkpoint_every, source=None, observer=None,
     ckpt = ckpt_module.checkpoint_path(out)
     final = ckpt_module.final_state_path(out)
     keep_final = keep_final or (source is not None and final.exists())
-    from chemotaxis.recording import RunRecorder
+    from chemotaxis.output.recording import RunRecorder
 
     world, recorder, run, wall_before, extra, identity = _start(about, source, quiet)
     t_end = run["t_end"]

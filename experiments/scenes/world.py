@@ -22,7 +22,7 @@ there before anything is built; unknown keys are refused)::
     [run]            dt, coupling = "symmetric" | "heun" | "euler" (chemotaxis.world.World), t_end,
                      record_every, snapshot_every, mechanics_substeps,
                      check_every, limit_every, frame_every (T0, optional: movie frames,
-                     chemotaxis.frames)
+                     chemotaxis.output.frames)
 
 Seeds: one ``numpy.random.SeedSequence(seed)`` for the run, spawned into one child
 per gel (the initial relative noise of u and v per element), so a run is fully
@@ -88,7 +88,7 @@ def check_memory(shape) -> None:
 
 def check_apart(world, entries) -> None:
     """Refuse gels that overlap (or leave the box) at the start: bad input, not a stop."""
-    from chemotaxis.contact_geometry import check_no_overlap
+    from chemotaxis.contact.geometry import check_no_overlap
     try:
         check_no_overlap([s.gel.node_positions for s in world.slots],
                          [s.triangles for s in world.slots], world.contact.box)

@@ -14,7 +14,7 @@ of implicit-contact moves, the Newton iterations per stage, the conjugate-gradie
 iterations per Newton iteration, the force jumps accepted and the neighbour-list builds
 per step; ``--explicit-contact`` runs the explicit move instead.
 
-It uses only :func:`chemotaxis.checkpoint.load_checkpoint` and :meth:`World.run`, so the
+It uses only :func:`chemotaxis.output.checkpoint.load_checkpoint` and :meth:`World.run`, so the
 same file times an older checkout side by side (``PYTHONPATH=/path/to/old python
 studies/bench_checkpoint.py CKPT``, the file that runs this one by path)::
 
@@ -72,7 +72,7 @@ def _counting(obj, name, counts, key):
 def load_world(path, dt=None):
     """The world of a checkpoint, at ``dt`` when given (its clock kept: the step count is
     the checkpoint's time over the new dt)."""
-    from chemotaxis.checkpoint import load_checkpoint
+    from chemotaxis.output.checkpoint import load_checkpoint
     world, _, _ = load_checkpoint(path)
     if dt is not None and dt != world.dt:
         world.step_count = int(round(world.time / dt))
@@ -83,7 +83,7 @@ def load_world(path, dt=None):
 
 
 def _move_counts(world):
-    """The compiled move's counters (:data:`chemotaxis.move_kernel.N_COUNTS`) and its
+    """The compiled move's counters (:data:`chemotaxis.batch.move.N_COUNTS`) and its
     moves by kind, or None in code without them."""
     move = getattr(getattr(world, "stepper", None), "move", None)
     counts = getattr(move, "counts", None)
@@ -132,7 +132,7 @@ def one_run(path, span, warmup, dt=None, explicit_contact=False):
            "load": os.getloadavg()[0]}
     after = _move_counts(world)
     if after is not None:  # the compiled move's passes and contact evaluations are its own
-        from chemotaxis.move_kernel import (COUNT_BUILDS, COUNT_CG, COUNT_CONTACT,
+        from chemotaxis.batch.move import (COUNT_BUILDS, COUNT_CG, COUNT_CONTACT,
                                             COUNT_JUMPS, COUNT_NEWTON, COUNT_PASSES,
                                             COUNT_STAGES)
         c0, m0 = before if before is not None else (0.0 * after[0], [0, 0, 0])
@@ -209,7 +209,7 @@ def ceiling_line(path):
         from studies.numerics.mechanics_ceiling import ceiling, pass_rate
     except ImportError:
         return
-    from chemotaxis.checkpoint import load_checkpoint
+    from chemotaxis.output.checkpoint import load_checkpoint
     world, _, _ = load_checkpoint(path)
     if not hasattr(world._batch, "forces_only"):  # code from before the one-pass kernels
         return

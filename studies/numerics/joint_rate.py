@@ -54,7 +54,7 @@ def gel_rate(world):
 
 
 def main(argv=None):
-    from chemotaxis.checkpoint import load_checkpoint
+    from chemotaxis.output.checkpoint import load_checkpoint
     from gels.constitutive import mobility
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("checkpoint")

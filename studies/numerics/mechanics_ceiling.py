@@ -1,7 +1,7 @@
 """The ceiling of the mechanics pass: its operations and bytes per element, and what a
 plain numba kernel of the same arithmetic intensity reaches on this machine.
 
-Counts (by hand from :mod:`chemotaxis.batch_mechanics` and :mod:`gels.element_block`; one
+Counts (by hand from :mod:`chemotaxis.batch.mechanics` and :mod:`gels.element_block`; one
 add, subtract, multiply or divide is one flop, ``log1p`` and ``sqrt`` count as one each),
 per element:
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from chemotaxis.checkpoint import final_state_path, load_checkpoint
+from chemotaxis.output.checkpoint import final_state_path, load_checkpoint
 
 
 def light_overrides(intensity: float, t_on: float, gels) -> list[str]:

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from chemotaxis.contact_geometry import (bounding_box, box_distance_squared,
+from chemotaxis.contact.geometry import (bounding_box, box_distance_squared,
                                          closest_point_triangle, gel_boxes, near_gel_pairs,
                                          triangle_boxes)
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from chemotaxis.output import dimensionless, scaled
+from chemotaxis.output.writer import dimensionless, scaled
 
 ELEMENT_FIELDS = {"element_u": "activator concentration u per element",
                   "element_v": "catalyst oxidation v per element",

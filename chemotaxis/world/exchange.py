@@ -3,7 +3,7 @@ occupancy with the hand-over of u, as parts of a world.
 
 :class:`WorldExchange` is a base of :class:`chemotaxis.world.World` (its methods are the
 world's): :meth:`WorldExchange.exchange` runs the stacked exchange of every surface face
-(:func:`chemotaxis.batch_exchange.batch_exchange`, docs/model.md, "Exchange between gels
+(:func:`chemotaxis.batch.exchange.batch_exchange`, docs/model.md, "Exchange between gels
 and solution") and the direct exchange between touching gels;
 :meth:`WorldExchange.update_occupancy` labels the cells inside the gels' surfaces and
 hands u over where a surface crossed a cell centre (docs/model.md, "Occupancy and
@@ -16,9 +16,9 @@ import time as _time
 
 import numpy as np
 
-from chemotaxis.batch_exchange import batch_direct_exchange
-from chemotaxis.labels import relabel
+from chemotaxis.batch.exchange import batch_direct_exchange
 from chemotaxis.occupancy import cells_inside_surfaces
+from chemotaxis.world.labels import relabel
 
 
 class WorldExchange:
@@ -29,7 +29,7 @@ class WorldExchange:
         """Occupancy of the grid from the current surfaces, with the hand-over of u.
 
         The labels change only at the cells the gels covered or uncovered
-        (:func:`chemotaxis.labels.relabel`), and so does the grid's mask
+        (:func:`chemotaxis.world.labels.relabel`), and so does the grid's mask
         (:meth:`SolutionGrid.mark_cells`); the first call sets the whole mask.
         """
         grid = self.grid
@@ -82,7 +82,7 @@ class WorldExchange:
 
     def _direct_exchange(self):
         """Blocked faces whose probe lies in another gel exchange with its nearest element
-        (:func:`chemotaxis.batch_exchange.batch_direct_exchange`, one compiled pass, with
+        (:func:`chemotaxis.batch.exchange.batch_direct_exchange`, one compiled pass, with
         the conductance times the world's ``direct_exchange``; the numpy reference is
         :func:`chemotaxis.reference.direct_exchange_reference`); returns the element
         centres it measured."""

@@ -3,8 +3,8 @@ forces and the stage combination, explicit or with the contact's core implicit.
 
 :func:`rkc_move` runs ``parts`` steps of ``s`` stages over ``h`` each from the current
 positions and velocities of a world's stacked arrays (:class:`chemotaxis.batch.GelBatch`),
-calling the force-only mechanics pass (:func:`chemotaxis.batch_mechanics.batch_mechanics`)
-and the contact from its neighbour list (:mod:`chemotaxis.contact_list`, rebuilt inside
+calling the force-only mechanics pass (:func:`chemotaxis.batch.mechanics.batch_mechanics`)
+and the contact from its neighbour list (:mod:`chemotaxis.contact.neighbour_list`, rebuilt inside
 when a node has moved more than the skin) at every stage, with no Python between stages.
 
 **Explicit** (``implicit`` false): RKC2 (:func:`gels.rkc.coefficients`), the arithmetic of
@@ -54,9 +54,9 @@ import math
 import numpy as np
 from numba import njit
 
-from chemotaxis.batch_mechanics import FORCES, batch_mechanics
-from chemotaxis.contact_kernels import contact_with_triangle, wall_distance
-from chemotaxis.contact_list import ensure_list, list_forces
+from chemotaxis.batch.mechanics import FORCES, batch_mechanics
+from chemotaxis.contact.kernels import contact_with_triangle, wall_distance
+from chemotaxis.contact.neighbour_list import ensure_list, list_forces
 from gels.constitutive import mobility
 from gels.rkc import stage_combination
 

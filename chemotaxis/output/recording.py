@@ -11,14 +11,14 @@ carry no u)).  Per record it keeps, for every gel:
   ``amount_u``, ``amount_v``; SP: ``mean_c``; thermal: ``temperature``, the tip
   heights, ...);
 * ``surface_gap(time, gel, gel_other)`` (L0, NaN on the diagonal): the smallest
-  node-to-surface distance between two gels (:mod:`chemotaxis.surface_gap`);
+  node-to-surface distance between two gels (:mod:`chemotaxis.output.surface_gap`);
 
 and, when the model keeps one, the activator budget over time (in gels, in solution,
 cumulative reaction in gels and in the solution, cumulative loss at the walls, the
 cumulative residual and the largest relative residual of one step).  Snapshots come at
-a lower cadence (:mod:`chemotaxis.snapshots`; with a grid also the floor layer of the
+a lower cadence (:mod:`chemotaxis.output.snapshots`; with a grid also the floor layer of the
 solution ``snapshot_u_floor(snap_time, x, y)`` in the root group), and with
-``frame_every`` the movie frames of :mod:`chemotaxis.frames` go into the group
+``frame_every`` the movie frames of :mod:`chemotaxis.output.frames` go into the group
 ``frames``.  :meth:`RunRecorder.datasets` builds the root dataset and its groups, which
 :func:`chemotaxis.output.write_dataset` writes.
 """
@@ -28,10 +28,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from chemotaxis.frames import FrameRecorder
-from chemotaxis.output import dimensionless, scaled
-from chemotaxis.snapshots import snapshot_group, take_snapshot
-from chemotaxis.surface_gap import GelSurface, surface_gaps
+from chemotaxis.output.frames import FrameRecorder
+from chemotaxis.output.snapshots import snapshot_group, take_snapshot
+from chemotaxis.output.surface_gap import GelSurface, surface_gaps
+from chemotaxis.output.writer import dimensionless, scaled
 
 BUDGET_NAMES = {"gels": ("amount_u_in_gels", "amount of u in the gels"),
                 "solution": ("amount_u_in_solution", "amount of u in the solution"),

@@ -18,10 +18,11 @@ not match (:class:`CheckpointError`, a bad input) before it unpickles anything.
 from __future__ import annotations
 
 import hashlib
+import io
 import pickle
 from pathlib import Path
 
-from chemotaxis.output import atomic_target
+from chemotaxis.output.writer import atomic_target
 from gel_errors import ParameterError, WriteError
 
 FORMAT = 3
@@ -30,6 +31,18 @@ the solution grid's per-face wall loss became a property; 3: the header and chec
 so an older checkpoint is refused with a clear error."""
 
 MAGIC = b"chemotaxis-gels checkpoint\n"
+
+#: ``(module, class)`` a checkpoint may name -> where that class is now, for a class that
+#: moved to another package (issue 41; a module that moved within :mod:`chemotaxis` still
+#: imports under its old name, :data:`chemotaxis.MOVED`)
+MOVED_CLASSES = {("gels.threads", "ThreadChooser"): ("chemotaxis.batch.threads", "ThreadChooser")}
+
+
+class _Unpickler(pickle.Unpickler):
+    """Finds a class of :data:`MOVED_CLASSES` where it is now."""
+
+    def find_class(self, module, name):
+        return super().find_class(*MOVED_CLASSES.get((module, name), (module, name)))
 
 
 class CheckpointError(ParameterError):
@@ -88,5 +101,5 @@ def load_checkpoint(path):
     """``(world, recorder, meta)`` from a checkpoint; :class:`CheckpointError` for a file
     that is not a complete checkpoint of this format."""
     with open(path, "rb") as fh:
-        state = pickle.loads(_payload(path, fh.read()))
+        state = _Unpickler(io.BytesIO(_payload(path, fh.read()))).load()
     return state["world"], state["recorder"], state["meta"]

@@ -6,10 +6,10 @@ What this module holds
 * :class:`Contact`: contact forces between the surfaces of different gels and between
   gels and the four side walls (optionally the ceiling), and the explicit-Euler step
   limit of the contact stiffness.
-* The compiled search and force kernels behind it are in :mod:`chemotaxis.contact_kernels`
-  (:func:`~chemotaxis.contact_kernels.contact_forces`, :func:`~chemotaxis.contact_kernels.pair_force`,
+* The compiled search and force kernels behind it are in :mod:`chemotaxis.contact.kernels`
+  (:func:`~chemotaxis.contact.kernels.contact_forces`, :func:`~chemotaxis.contact.kernels.pair_force`,
   importable from here too); the surface geometry they use (closest points, boxes) and
-  the overlap stop check are in :mod:`chemotaxis.contact_geometry`.
+  the overlap stop check are in :mod:`chemotaxis.contact.geometry`.
 
 It knows node positions and surface triangles only: nothing about elements, chemistry,
 the solution field or how the world steps.  The world adds the forces through
@@ -47,7 +47,7 @@ crossed a face back out) misfires near the acute convex edges and corners of a d
 gel, where a node outside B lies behind the plane of a face it projects onto; measured:
 it flipped an approaching corner node to s = -0.5 and blew the step up.  A node that
 has crossed into another gel is a failure that
-:func:`chemotaxis.contact_geometry.check_no_overlap` stops, and the
+:func:`chemotaxis.contact.geometry.check_no_overlap` stops, and the
 shell r_c is wider than a node's step so that it is not reached (see Defaults).
 
 Walls: a surface node at distance ``s`` from a side wall (``x = 0``, ``x = Lx``, ``y = 0``,
@@ -98,9 +98,9 @@ import math
 
 import numpy as np
 
-from chemotaxis.contact_geometry import check_box
-from chemotaxis.contact_kernels import CELL_FACTOR, contact_forces, pair_force
-from chemotaxis.contact_list import DEFAULT_SKIN, empty_list, ensure_list, list_forces
+from chemotaxis.contact.geometry import check_box
+from chemotaxis.contact.kernels import CELL_FACTOR, contact_forces, pair_force
+from chemotaxis.contact.neighbour_list import DEFAULT_SKIN, empty_list, ensure_list, list_forces
 from gel_errors import ParameterError
 from gel_errors.ranges import Range
 
@@ -162,7 +162,7 @@ class Contact:
     #: :attr:`reach` (inf: none that near; None: no forces computed yet)
     last_nearest = None
     #: how far (L0) a node may move before the neighbour list is rebuilt
-    #: (:mod:`chemotaxis.contact_list`); the list is work, left out of checkpoints
+    #: (:mod:`chemotaxis.contact.neighbour_list`); the list is work, left out of checkpoints
     skin = DEFAULT_SKIN
     _list = _list_key = _assign = None
     _at = _total = _core = _at_list = None  # the last evaluation: positions, forces, core
@@ -230,14 +230,14 @@ class Contact:
     # -- the neighbour list ----------------------------------------------------
     def kernel_args(self, node_start, triangles, triangle_start, surface, surface_start):
         """The topology and parameters the compiled list kernels take (in the order of
-        :func:`chemotaxis.move_kernel.rkc_move`'s ``con``)."""
+        :func:`chemotaxis.batch.move.rkc_move`'s ``con``)."""
         return (node_start, triangles, triangle_start, surface, surface_start,
                 float(self.cutoff), float(self.stiffness), float(self.adhesion_depth),
                 float(self.adhesion_range), bool(self.walls), bool(self.ceiling), self._hi,
                 float(self.reach), float(self.skin))
 
     def neighbour_list(self, node_start, triangles, triangle_start, surface, surface_start):
-        """The current neighbour list (:mod:`chemotaxis.contact_list`) for this topology and
+        """The current neighbour list (:mod:`chemotaxis.contact.neighbour_list`) for this topology and
         these parameters, or one valid nowhere (built on its first use)."""
         key = (node_start, triangles, triangle_start, surface, surface_start, self.cutoff,
                self.reach, self.skin, self.walls, self.ceiling, tuple(self.box))
@@ -308,7 +308,7 @@ class Contact:
     def forces(self, positions, node_start, triangles, triangle_start, surface,
                surface_start, out) -> int:
         """Fill ``out`` with the contact force on every node (the numbers of
-        :func:`contact_forces`, from the neighbour list: :func:`chemotaxis.contact_list.list_forces`).
+        :func:`contact_forces`, from the neighbour list: :func:`chemotaxis.contact.neighbour_list.list_forces`).
 
         Stacked arrays: gel g's nodes are rows ``node_start[g]:node_start[g+1]`` of
         ``positions (N, 3)`` and ``out (N, 3)``; its closed outward surface triangles

@@ -2,8 +2,8 @@
 checks"): finite, phi in (0, 1), no inverted element, no overlap, u > -q a^2.
 
 :class:`WorldChecks` is a part of :class:`chemotaxis.world.World` (its methods are the
-world's).  The checks are compiled yes/no passes (:mod:`chemotaxis.state_checks`,
-:func:`chemotaxis.batch_checks.batch_state_ok`); only a failing state runs the Python
+world's).  The checks are compiled yes/no passes (:mod:`chemotaxis.batch.state_checks`,
+:func:`chemotaxis.batch.checks.batch_state_ok`); only a failing state runs the Python
 checks that build the error.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from chemotaxis.state_checks import all_finite, overlap_free
+from chemotaxis.batch.state_checks import all_finite, overlap_free
 from gel_errors import StabilityError
 from gels.checks import check_mechanics
 
@@ -22,7 +22,7 @@ class WorldChecks:
     def check(self):
         """The stop checks on the current state; one compiled pass each when it passes.
 
-        :mod:`chemotaxis.state_checks` answers yes or no; only a failing state runs the
+        :mod:`chemotaxis.batch.state_checks` answers yes or no; only a failing state runs the
         Python checks, which raise the detailed error (the same one, in the same order).
         """
         if not self._state_passes():
@@ -48,7 +48,7 @@ class WorldChecks:
             check_mechanics(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
             s.gel.chemistry.check(s.gel, step=self.step_count, time=self.time, label=f"gel {gi}")
         if self.contact is not None:
-            from chemotaxis.contact_geometry import check_no_overlap
+            from chemotaxis.contact.geometry import check_no_overlap
             check_no_overlap([s.gel.node_positions for s in self.slots],
                              [s.triangles for s in self.slots], self.contact.box,
                              step=self.step_count, time=self.time)

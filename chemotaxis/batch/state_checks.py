@@ -3,7 +3,7 @@
 Each kernel answers "would the Python check raise?" in one pass over plain arrays, so
 that a state that passes (nearly every step) costs no Python-level work.  A state
 that fails is handed to the Python checks (:func:`gels.checks.check_mechanics`, the
-chemistry's ``check``, :func:`chemotaxis.contact_geometry.check_no_overlap`), which raise the
+chemistry's ``check``, :func:`chemotaxis.contact.geometry.check_no_overlap`), which raise the
 detailed error; the kernels never decide what the error says.
 
 * :func:`mechanics_ok`: finite nodes, every corner Jacobian > 0, 0 < phi < 1;
@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from chemotaxis.contact_geometry import near_gel_pairs, ray_winding_binned
+from chemotaxis.contact.geometry import near_gel_pairs, ray_winding_binned
 
 
 @njit(cache=True)
@@ -55,7 +55,7 @@ def all_finite(values):
 
 @njit(cache=True)
 def overlap_free(positions, node_start, triangles, triangle_start, lx, ly, lz, tolerance):
-    """True when :func:`chemotaxis.contact_geometry.check_no_overlap` would pass.
+    """True when :func:`chemotaxis.contact.geometry.check_no_overlap` would pass.
 
     ``positions (N, 3)``: the nodes of all gels stacked, gel g in rows
     ``node_start[g]:node_start[g + 1]``; ``triangles (T, 3)``: the closed surfaces

@@ -10,12 +10,12 @@ the parts of a step:
   constraint);
 - the exchange of every surface face with the solution grid and with touching gels
   (:meth:`World.exchange`) and the occupancy of the grid from the surfaces with the
-  hand-over of u (:meth:`World.update_occupancy`), both in :mod:`chemotaxis.world_exchange`;
+  hand-over of u (:meth:`World.update_occupancy`), both in :mod:`chemotaxis.world.exchange`;
 - the solution step (:meth:`World._solution_step`);
 - the limits (:meth:`World.refresh_limits`, :meth:`World._contact_rate_in_move`;
-  :mod:`chemotaxis.world_limits`);
+  :mod:`chemotaxis.world.limits`);
 - the checks (:meth:`World.check`: finite, phi in (0, 1), no inverted element, no
-  overlap, u > -q a^2; :mod:`chemotaxis.world_checks`);
+  overlap, u > -q a^2; :mod:`chemotaxis.world.checks`);
 - the activator budget of a step (:meth:`World._account`);
 - the chemistry rates, the implicit reaction and the node move of the batch
   (:class:`chemotaxis.batch.GelBatch`).
@@ -37,7 +37,7 @@ seen).  The gels' arrays are views into the stacks of :mod:`chemotaxis.batch`: o
 compiled call per part serves all gels, a lone gel being a batch of one.  A world holds
 plain BZ gels without filaments in a box of solution; a lone gel of another kind, or one
 in a fixed bath, runs with :class:`gels.stepping.SingleGelStepper`.  The checks are
-compiled yes/no passes (:mod:`chemotaxis.state_checks`); only a failing state runs the
+compiled yes/no passes (:mod:`chemotaxis.batch.state_checks`); only a failing state runs the
 Python checks that build the error.
 """
 
@@ -49,19 +49,19 @@ from contextlib import contextmanager
 import numba
 import numpy as np
 
-from chemotaxis.batch import GelBatch, require_batchable
+from chemotaxis.batch.gel_batch import GelBatch, require_batchable
+from chemotaxis.batch.threads import ThreadChooser
 from chemotaxis.exchange import validate_direct_exchange
 from chemotaxis.steppers import COUPLINGS, stepper_for
-from chemotaxis.world_checks import WorldChecks
-from chemotaxis.world_exchange import WorldExchange
-from chemotaxis.world_limits import NEAR_GUARD, WorldLimits  # noqa: F401 (NEAR_GUARD: as before)
+from chemotaxis.world.checks import WorldChecks
+from chemotaxis.world.exchange import WorldExchange
+from chemotaxis.world.limits import WorldLimits
 from gel_errors import ParameterError
 from gels.mesh import surface_triangles
 from gels.simulation import Callback, Simulation, steps_of
 from gels.step_ranges import CHECK_EVERY, DT, LIMIT_EVERY, MECHANICS_SUBSTEPS
 from gels.surface import PrescribedSurface
-from gels.threads import (PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, ThreadChooser,
-                          outer_threads, threads_for)
+from gels.threads import PARALLEL_MIN_CELLS, PARALLEL_MIN_ELEMENTS, outer_threads, threads_for
 
 
 class GelSlot:
@@ -104,7 +104,7 @@ class World(WorldExchange, WorldLimits, WorldChecks):
     coupling : the time stepper, "symmetric" (default), "heun" or "euler" (the earlier
         first-order steps; :mod:`chemotaxis.steppers`)
     adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
-        numba's threads now and then and use the faster (:class:`gels.threads.ThreadChooser`;
+        numba's threads now and then and use the faster (:class:`chemotaxis.batch.threads.ThreadChooser`;
         results do not depend on it); false keeps small gels on one thread
     direct_exchange : the factor on the conductance of the direct exchange between touching
         gels (:data:`chemotaxis.exchange.DIRECT_EXCHANGE_RANGE`; 1, the default, is the
@@ -399,7 +399,7 @@ class World(WorldExchange, WorldLimits, WorldChecks):
         """Nothing to do when a run ends (each step ran its checks on schedule)."""
 
     def _thread_chooser(self):
-        """A :class:`gels.threads.ThreadChooser` for a world whose gels got one thread
+        """A :class:`chemotaxis.batch.threads.ThreadChooser` for a world whose gels got one thread
         while the user has more (inside :meth:`run`'s block), else None."""
         most = outer_threads()
         if not self.adaptive_threads or most <= 1 \

@@ -6,13 +6,13 @@ U and W, contact forces, the exchange stencils) and rebinds each gel's, chemistr
 world slot's arrays as *views* into the stacks, so every gel keeps its own arrays and API
 (the recorder, the detailed checks and the limits read them), while the world calls one
 kernel per part for all gels, each in a module of its own:
-:func:`chemotaxis.batch_mechanics.batch_mechanics` (geometry, pressure, F1 + F2 + contact,
+:func:`chemotaxis.batch.mechanics.batch_mechanics` (geometry, pressure, F1 + F2 + contact,
 mobility and the floor; full, force-only or pressure-only),
-:func:`chemotaxis.batch_exchange.batch_exchange` (probes, fluxes, spread to the grid),
-:func:`chemotaxis.batch_chemistry.batch_chemistry` (transport and reaction with the budget
-terms) and :func:`chemotaxis.batch_chemistry.batch_implicit_reaction`,
-:func:`chemotaxis.batch_handover.batch_handover`, :func:`chemotaxis.batch_checks.batch_state_ok`
-and :func:`chemotaxis.batch_checks.gel_amounts` (all importable from here too), and the
+:func:`chemotaxis.batch.exchange.batch_exchange` (probes, fluxes, spread to the grid),
+:func:`chemotaxis.batch.chemistry.batch_chemistry` (transport and reaction with the budget
+terms) and :func:`chemotaxis.batch.chemistry.batch_implicit_reaction`,
+:func:`chemotaxis.batch.handover.batch_handover`, :func:`chemotaxis.batch.checks.batch_state_ok`
+and :func:`chemotaxis.batch.checks.gel_amounts` (all importable from here too), and the
 power iterations of the mechanical limits in lockstep (:func:`gels.checks.mechanical_rates`).
 
 The topology is renumbered once into the stacks (element nodes, incidence, face
@@ -25,7 +25,7 @@ the lone gel uses too (the block formulas of :mod:`gels.element_block`,
 kernels with a loop over gels run it in parallel (``prange``; each gel's arrays are
 written by one thread only, the integer counts are exact, the spread to the grid is
 serial), so they give the same bits on any thread count (tested); :meth:`World.stepping`
-picks one or all threads by timing (:class:`gels.threads.ThreadChooser`).
+picks one or all threads by timing (:class:`chemotaxis.batch.threads.ThreadChooser`).
 
 A world's gels have the plain BZ chemistry and no filaments (:func:`require_batchable`);
 a lone gel of another kind runs with :class:`gels.stepping.SingleGelStepper`.  The world
@@ -41,11 +41,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from chemotaxis.batch_chemistry import batch_chemistry, batch_implicit_reaction
-from chemotaxis.batch_checks import batch_state_ok, gel_amounts
-from chemotaxis.batch_exchange import batch_exchange
-from chemotaxis.batch_handover import batch_handover
-from chemotaxis.batch_mechanics import FORCES, FULL, PRESSURE, batch_mechanics
+from chemotaxis.batch.chemistry import batch_chemistry, batch_implicit_reaction
+from chemotaxis.batch.checks import batch_state_ok, gel_amounts
+from chemotaxis.batch.exchange import batch_exchange
+from chemotaxis.batch.handover import batch_handover
+from chemotaxis.batch.mechanics import FORCES, FULL, PRESSURE, batch_mechanics
 from chemotaxis.exchange import spread_to_grid
 from gels.bz import BZChemistry
 from gels.checks import mechanical_rates, start_vector
@@ -220,7 +220,7 @@ class GelBatch:
     # -- the parts of a step -------------------------------------------------------------
     def velocity(self, with_extra):
         """Every gel's :meth:`gels.Gel.compute_velocity` with the full geometry
-        (:func:`chemotaxis.batch_mechanics.batch_mechanics`)."""
+        (:func:`chemotaxis.batch.mechanics.batch_mechanics`)."""
         self._mechanics(with_extra, FULL)
         self._parts_current = True
         for g in self.gels:

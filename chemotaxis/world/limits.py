@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from chemotaxis.contact_geometry import boxes_near
+from chemotaxis.contact.geometry import boxes_near
 from gel_errors import StabilityError
 from gels.constitutive import mobility
 

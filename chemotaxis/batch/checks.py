@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from chemotaxis.state_checks import mechanics_ok
+from chemotaxis.batch.state_checks import mechanics_ok
 from gels.bz_reaction import amounts_state_ok
 
 
@@ -25,7 +25,7 @@ def gel_amounts(amount, element_start):
 @njit(cache=True)
 def batch_state_ok(node_positions, element_min_jacobian, element_phi, U, W, element_volume,
                    element_start, q):
-    """True when every gel passes :func:`chemotaxis.state_checks.mechanics_ok` and its
+    """True when every gel passes :func:`chemotaxis.batch.state_checks.mechanics_ok` and its
     chemistry's :func:`gels.bz_reaction.amounts_state_ok` (``q`` per gel)."""
     if not mechanics_ok(node_positions, element_min_jacobian, element_phi):
         return False

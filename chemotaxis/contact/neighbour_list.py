@@ -4,7 +4,7 @@ more than a skin, and a broad phase over gel boxes that stays linear in the gels
 The contact (docs/model.md, "Contact"; :mod:`chemotaxis.contact`) repels every surface
 node ``p`` of gel A from the closest point of gel B's surface within the search's reach
 ``R`` (the cutoff, plus the adhesive well's width when there is one).  The full search
-(:func:`chemotaxis.contact_kernels.contact_forces`) builds its boxes, triangle selection
+(:func:`chemotaxis.contact.kernels.contact_forces`) builds its boxes, triangle selection
 and cell grid anew at every call, and a node move calls it at every RKC2 stage.  Here the
 search is split:
 
@@ -42,9 +42,9 @@ import math
 import numpy as np
 from numba import njit
 
-from chemotaxis.contact_geometry import (bounding_box, box_distance_squared, gel_boxes,
+from chemotaxis.contact.geometry import (bounding_box, box_distance_squared, gel_boxes,
                                          near_gel_pairs, triangle_boxes)
-from chemotaxis.contact_kernels import (CELL_FACTOR, PRUNE_TOLERANCE, contact_with_triangle,
+from chemotaxis.contact.kernels import (CELL_FACTOR, PRUNE_TOLERANCE, contact_with_triangle,
                                         pair_force, wall_distance)
 
 #: how far (L0) a node may move from where the list was built before it is rebuilt; a
@@ -52,7 +52,7 @@ from chemotaxis.contact_kernels import (CELL_FACTOR, PRUNE_TOLERANCE, contact_wi
 DEFAULT_SKIN = 0.25
 #: an entry's closest triangle is reported (``assign``) when it is within the cutoff plus
 #: this (L0): the pairs an implicit stage holds, those in the core and those that may
-#: enter it within the stage (:mod:`chemotaxis.move_kernel`)
+#: enter it within the stage (:mod:`chemotaxis.batch.move`)
 HOLD_MARGIN = 0.1
 
 
@@ -297,7 +297,7 @@ def list_forces(positions, nl, node_start, triangles, triangle_start, surface, s
                 cutoff, stiffness, depth, width, hi, out, core, assign, stats):
     """The contact forces of docs/model.md ("Contact") from the neighbour list ``nl``
     (valid at ``positions``: :func:`list_valid`), into ``out (N, 3)``: the numbers of
-    :func:`chemotaxis.contact_kernels.contact_forces` (module docstring).
+    :func:`chemotaxis.contact.kernels.contact_forces` (module docstring).
 
     ``core (N, 3)`` (or ``(0, 3)``: not wanted) gets the repulsive core's share alone, gel
     pairs and walls, added in the same order; ``assign (E,)`` each entry's closest
@@ -428,7 +428,7 @@ def list_forces(positions, nl, node_start, triangles, triangle_start, surface, s
 @njit(cache=True, inline="always")
 def _triangle_box(positions, v0, v1, v2, out, t):
     """The box of the triangle of nodes ``v0, v1, v2`` into ``out[t]``, as
-    :func:`chemotaxis.contact_geometry.triangle_boxes` computes it."""
+    :func:`chemotaxis.contact.geometry.triangle_boxes` computes it."""
     for ax in range(3):
         x0 = positions[v0, ax]
         x1 = positions[v1, ax]

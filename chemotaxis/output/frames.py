@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from chemotaxis.output import dimensionless, scaled
+from chemotaxis.output.writer import dimensionless, scaled
 
 
 def footprint_ring(mesh) -> np.ndarray:
