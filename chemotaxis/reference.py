@@ -1,11 +1,11 @@
 """Plain numpy references of the chemotaxis kernels, used only as test oracles.
 
-Contact (:mod:`chemotaxis.contact`, brute force): every surface node of every gel against every surface triangle of every other gel, no
+Contact (:mod:`chemotaxis.contact.model`, brute force): every surface node of every gel against every surface triangle of every other gel, no
 bounding boxes, no cell grid.  The point-triangle distance is computed independently of
 the kernel's (Ericson) branch logic: projection onto the plane with barycentric
 coordinates from the Gram system when it falls inside the triangle, otherwise the
 nearest of the three clamped edge projections.  Same potential and conventions as the
-module docstring of :mod:`chemotaxis.contact`.  Cost O(all nodes x all triangles):
+module docstring of :mod:`chemotaxis.contact.model`.  Cost O(all nodes x all triangles):
 small test scenes only.
 
 Occupancy: :func:`winding_number_reference` (solid angles).  Hand-over:

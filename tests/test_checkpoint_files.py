@@ -4,7 +4,8 @@ import pickle
 
 import pytest
 
-from chemotaxis.output.checkpoint import FORMAT, MAGIC, CheckpointError, load_checkpoint, save_checkpoint
+from chemotaxis.output.checkpoint import (FORMAT, MAGIC, CheckpointError, load_checkpoint,
+                                          save_checkpoint)
 from experiments.cli import main
 
 

@@ -1,14 +1,16 @@
 """Dependencies point one way: no runtime package imports the studies (the command line
 reaches its three study commands by module name), the simulation and analysis packages
-import neither the studies nor experiments, and the modules of experiments import each
-other without a cycle (docs/development.md, "Layout" and "Design")."""
+import neither the studies nor experiments, the modules of experiments and of chemotaxis
+import each other without a cycle, and the folders of chemotaxis import each other one
+way (docs/development.md, "Layout" and "Design")."""
 
 import ast
 from pathlib import Path
 
 import pytest
 
-from experiments import MOVED
+import chemotaxis
+import experiments
 
 ROOT = Path(__file__).resolve().parents[1]
 LOWER = ("gel_errors", "gels", "solution_field", "chemotaxis", "analysis")
@@ -87,11 +89,14 @@ def _cycle(graph: dict) -> list:
     return []
 
 
-def test_the_modules_of_experiments_import_each_other_without_a_cycle():
+@pytest.mark.parametrize("package", [experiments, chemotaxis], ids=lambda p: p.__name__)
+def test_the_modules_of_a_package_import_each_other_without_a_cycle(package):
     """Every import counts, module-level or inside a function (the runs' shared helpers
     live in experiments.runs.common, below experiments.runs.run and the two run loops),
-    across the folders scenes, runs and ensembles."""
-    paths = sorted((ROOT / "experiments").rglob("*.py"))
+    across the folders (scenes, runs and ensembles; batch, contact, output, steppers and
+    world)."""
+    MOVED, name = package.MOVED, package.__name__
+    paths = sorted((ROOT / name).rglob("*.py"))
     modules = {_module_name(p) for p in paths}
     graph = {}
     for path in paths:
@@ -104,7 +109,7 @@ def test_the_modules_of_experiments_import_each_other_without_a_cycle():
                 names.add(node.module)
                 names.update(f"{node.module}.{alias.name}" for alias in node.names)
         names = {MOVED.get(n, n) for n in names}  # an old module name is the new module
-        graph[_module_name(path)] = {n for n in names if n in modules and n != "experiments"}
+        graph[_module_name(path)] = {n for n in names if n in modules and n != name}
     cycle = _cycle(graph)
     assert not cycle, "import cycle: " + " -> ".join(cycle)
     # the rule can fail: a cycle is found when there is one
@@ -178,14 +183,71 @@ def test_a_folder_without_a_line_on_the_page_is_named(monkeypatch):
         layers.picture()
 
 
-def test_every_old_module_name_imports_as_the_module_that_holds_it_now():
-    """experiments.MOVED (issue 31): the flat layout's names still import, as the same
-    module object, whatever else is installed."""
+@pytest.mark.parametrize("package", [experiments, chemotaxis], ids=lambda p: p.__name__)
+def test_every_old_module_name_imports_as_the_module_that_holds_it_now(package):
+    """experiments.MOVED (issue 31), chemotaxis.MOVED (issue 41): the flat layout's names
+    still import, as the same module object, whatever else is installed."""
     import importlib
 
-    for old, new in MOVED.items():
+    for old, new in package.MOVED.items():
         assert importlib.import_module(old) is importlib.import_module(new), old
         assert importlib.import_module(new).__spec__.name == new
     from experiments.world_scene import build_world
     from experiments.scenes.world import build_world as moved
     assert build_world is moved
+    from chemotaxis.contact_list import list_forces
+    from chemotaxis.contact.neighbour_list import list_forces as listed
+    assert list_forces is listed
+
+
+def _defined(path: Path) -> list[str]:
+    """The names a module defines at its top level (functions, classes, assignments)."""
+    names = []
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            names.append(node.name)
+        elif isinstance(node, ast.Assign):
+            names += [n.id for target in node.targets for n in ast.walk(target)
+                      if isinstance(n, ast.Name)]
+    return names
+
+
+def test_an_old_module_that_is_now_a_folder_offers_its_names():
+    """chemotaxis.PACKAGED (issue 41): ``chemotaxis.world``, ``contact``, ``batch`` and
+    ``output`` were modules and are folders; each offers the public names of the old module
+    (its ``__all__``, or what it defined), the same objects, so old imports and the classes
+    a checkpoint names (``chemotaxis.world.World``, ``GelSlot``, ``chemotaxis.contact.Contact``)
+    are found."""
+    import importlib
+
+    for folder, home in chemotaxis.PACKAGED.items():
+        package, module = importlib.import_module(folder), importlib.import_module(home)
+        defined = [name for name in _defined(Path(module.__file__)) if not name.startswith("_")]
+        assert defined, home
+        for name in getattr(module, "__all__", []) + defined:
+            assert getattr(package, name) is getattr(module, name), f"{folder}.{name}"
+        assert set(package.__all__) >= set(getattr(module, "__all__", [])), folder
+    from chemotaxis.world import GelSlot, World
+    assert World.__module__ == "chemotaxis.world.state" and GelSlot is chemotaxis.world.GelSlot
+
+
+#: the folders of chemotaxis and the ones each may import (the top-level modules, the
+#: shared per-face exchange, occupancy and references, import none)
+CHEMOTAXIS_FOLDERS = {
+    "contact": set(),
+    "output": set(),  # records and writes a lone gel or a world: imports neither
+    "batch": {"contact"},  # the RKC2 move and the overlap check use the contact's kernels
+    "steppers": {"batch", "contact"},
+    "world": {"batch", "contact", "steppers"},
+}
+
+
+def test_the_folders_of_chemotaxis_import_each_other_one_way():
+    layers = _layers_script()
+    folders = {f.split("/")[1] for f in layers.project_folders() if f.startswith("chemotaxis/")}
+    assert folders == set(CHEMOTAXIS_FOLDERS)
+    for folder in ["chemotaxis"] + [f"chemotaxis/{f}" for f in sorted(folders)]:
+        own = folder.partition("/")[2]
+        imported = {p for p in layers.parts_imported(folder) if (ROOT / "chemotaxis" / p).is_dir()}
+        assert imported <= CHEMOTAXIS_FOLDERS.get(own, set()), f"{folder} imports {imported}"
+    assert layers.floors(CHEMOTAXIS_FOLDERS)  # one way: the rule has no cycle

@@ -1,6 +1,6 @@
 """The compiled contact search and forces behind :class:`chemotaxis.contact.Contact`.
 
-The potential, its defaults and its step limit are described in :mod:`chemotaxis.contact`
+The potential, its defaults and its step limit are described in :mod:`chemotaxis.contact.model`
 (docs/model.md, "Contact"); this module holds the kernels that evaluate it on the
 stacked arrays of a world: :func:`contact_forces` (broad phase, then each gel pair's
 narrow phase and the walls), :func:`points_against_surface` (a gel's surface nodes

@@ -7,8 +7,8 @@ What this module holds
   gels and the four side walls (optionally the ceiling), and the explicit-Euler step
   limit of the contact stiffness.
 * The compiled search and force kernels behind it are in :mod:`chemotaxis.contact.kernels`
-  (:func:`~chemotaxis.contact.kernels.contact_forces`, :func:`~chemotaxis.contact.kernels.pair_force`,
-  importable from here too); the surface geometry they use (closest points, boxes) and
+  (:func:`~chemotaxis.contact.kernels.contact_forces`,
+  :func:`~chemotaxis.contact.kernels.pair_force`, importable from here too); the surface geometry they use (closest points, boxes) and
   the overlap stop check are in :mod:`chemotaxis.contact.geometry`.
 
 It knows node positions and surface triangles only: nothing about elements, chemistry,
@@ -237,8 +237,8 @@ class Contact:
                 float(self.reach), float(self.skin))
 
     def neighbour_list(self, node_start, triangles, triangle_start, surface, surface_start):
-        """The current neighbour list (:mod:`chemotaxis.contact.neighbour_list`) for this topology and
-        these parameters, or one valid nowhere (built on its first use)."""
+        """The current neighbour list (:mod:`chemotaxis.contact.neighbour_list`) for this
+        topology and these parameters, or one valid nowhere (built on its first use)."""
         key = (node_start, triangles, triangle_start, surface, surface_start, self.cutoff,
                self.reach, self.skin, self.walls, self.ceiling, tuple(self.box))
         old = self._list_key
@@ -308,7 +308,8 @@ class Contact:
     def forces(self, positions, node_start, triangles, triangle_start, surface,
                surface_start, out) -> int:
         """Fill ``out`` with the contact force on every node (the numbers of
-        :func:`contact_forces`, from the neighbour list: :func:`chemotaxis.contact.neighbour_list.list_forces`).
+        :func:`contact_forces`, from the neighbour list:
+        :func:`chemotaxis.contact.neighbour_list.list_forces`).
 
         Stacked arrays: gel g's nodes are rows ``node_start[g]:node_start[g+1]`` of
         ``positions (N, 3)`` and ``out (N, 3)``; its closed outward surface triangles

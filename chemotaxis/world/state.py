@@ -104,8 +104,9 @@ class World(WorldExchange, WorldLimits, WorldChecks):
     coupling : the time stepper, "symmetric" (default), "heun" or "euler" (the earlier
         first-order steps; :mod:`chemotaxis.steppers`)
     adaptive_threads : in :meth:`run`, time the batched steps on one thread and on all of
-        numba's threads now and then and use the faster (:class:`chemotaxis.batch.threads.ThreadChooser`;
-        results do not depend on it); false keeps small gels on one thread
+        numba's threads now and then and use the faster
+        (:class:`chemotaxis.batch.threads.ThreadChooser`; results do not depend on it); false
+        keeps small gels on one thread
     direct_exchange : the factor on the conductance of the direct exchange between touching
         gels (:data:`chemotaxis.exchange.DIRECT_EXCHANGE_RANGE`; 1, the default, is the
         interior rule, bit for bit; docs/model.md, "Exchange between gels and solution")

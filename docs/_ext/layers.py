@@ -24,8 +24,8 @@ END = "<!-- /layers -->"
 
 #: every package folder of the project and what it holds, one line each
 FOLDERS = {
-    "gel_errors": "the error types every package raises, the key declarations (keys) and "
-                  "the ranges of numbers (ranges)",
+    "gel_errors": "the error types every package raises, the key declarations (keys), the "
+                  "ranges of numbers (ranges) and the old module names' finder (moved)",
     "gels": "one gel: mesh, geometry, pressure, forces, chemistries, filaments, the lone-gel "
             "stepper and the run loop",
     "gels/bz_reaction": "the BZ reaction per element: rates, steps, implicit stage, checks, 0-D",
@@ -33,10 +33,16 @@ FOLDERS = {
                       "diffusion",
     "solution_field/kernels": "the grid's numba kernels: stencil, rows, explicit step, exact "
                               "reaction",
-    "chemotaxis": "the multi-gel world (state, parts, limits, checks), its stacked kernels, "
-                  "contact, occupancy, and every run's recorder and writer",
+    "chemotaxis": "the multi-gel world in folders; the per-face exchange, the occupancy, the "
+                  "tests' references, the old module names (MOVED)",
+    "chemotaxis/batch": "the batched kernels: the stacks, mechanics, chemistry, exchange, "
+                        "hand-over, checks, the RKC2 move, their thread choice",
+    "chemotaxis/contact": "the contact: model, neighbour list (search), geometry, kernels",
+    "chemotaxis/output": "every run's recording, snapshots, frames, surface gaps, the writer, "
+                         "checkpoints",
     "chemotaxis/steppers": "the world's time steppers: symmetric (RKC2 move, IMEX chemistry), "
                            "heun, euler",
+    "chemotaxis/world": "the world: state, limits, checks, exchange, occupancy labels",
     "experiments": "the command line and its tables, screens, compact copies, provenance, file "
                    "safety (files), the old module names (MOVED)",
     "experiments/scenes": "the shipped scenes, their reading, keys, chemistry tables, world "
@@ -71,13 +77,16 @@ def project_folders() -> list[str]:
 
 
 def moved() -> dict[str, str]:
-    """``experiments.MOVED``, the old module names and where they are now, read from the
-    source (a module imported by an old name counts as the new one)."""
-    tree = ast.parse((ROOT / "experiments" / "__init__.py").read_text())
-    for node in tree.body:
-        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "MOVED":
-            return ast.literal_eval(node.value)
-    return {}
+    """``experiments.MOVED`` and ``chemotaxis.MOVED``, the old module names and where they
+    are now, read from the source (a module imported by an old name counts as the new
+    one)."""
+    table = {}
+    for package in ("experiments", "chemotaxis"):
+        tree = ast.parse((ROOT / package / "__init__.py").read_text())
+        for node in tree.body:
+            if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "MOVED":
+                table.update(ast.literal_eval(node.value))
+    return table
 
 
 def _renamed(name: str, table: dict[str, str]) -> str:
