@@ -52,8 +52,8 @@ def resolve(dotted: str):
                     return None, owner and f"{owner}.{attr}"
                 return None, None
             obj = getattr(obj, attr)
-        if not rest:
-            return obj, dotted
+        if not rest:  # a module: by its own name (an old name of chemotaxis.MOVED is the new)
+            return obj, obj.__name__
         home = getattr(obj, "__module__", None)
         qualname = getattr(obj, "__qualname__", None)
         if home and qualname and home.split(".")[0] in PACKAGES:
