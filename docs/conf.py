@@ -48,7 +48,7 @@ numpydoc_validation_checks = set()
 nitpicky = True
 nitpick_ignore_regex = [
     (r"py:.*", r"(np|numpy|xr|xarray|numba|scipy|dask|distributed|matplotlib|typing|"
-               r"collections|pathlib|datetime|concurrent|abc|enum|argparse)(\..*)?"),
+               r"collections|pathlib|datetime|concurrent|abc|enum|argparse|importlib)(\..*)?"),
     (r"py:.*", r"(.*\.)?_[A-Za-z0-9].*"),
     (r"py:.*", r"(int|float|str|bool|dict|list|tuple|set|bytes|object|None|callable|"
                r"optional|array|ndarray|Path|Mapping|Sequence|Iterable|Any|dataclass)"),
