@@ -14,8 +14,9 @@ of implicit-contact moves, the Newton iterations per stage, the conjugate-gradie
 iterations per Newton iteration, the force jumps accepted and the neighbour-list builds
 per step; ``--explicit-contact`` runs the explicit move instead.
 
-It uses only :func:`chemotaxis.output.checkpoint.load_checkpoint` and :meth:`World.run`, so the
-same file times an older checkout side by side (``PYTHONPATH=/path/to/old python
+It uses only :func:`chemotaxis.checkpoint.load_checkpoint` (by its name before issue 41,
+which every checkout has) and :meth:`World.run`, so the same file times an older checkout
+side by side (``PYTHONPATH=/path/to/old python
 studies/bench_checkpoint.py CKPT``, the file that runs this one by path)::
 
     python -m studies.bench.checkpoint CKPT [--span 20] [--dt 0.125] [--repeats 3]
@@ -72,7 +73,7 @@ def _counting(obj, name, counts, key):
 def load_world(path, dt=None):
     """The world of a checkpoint, at ``dt`` when given (its clock kept: the step count is
     the checkpoint's time over the new dt)."""
-    from chemotaxis.output.checkpoint import load_checkpoint
+    from chemotaxis.checkpoint import load_checkpoint  # the old name: any checkout has it
     world, _, _ = load_checkpoint(path)
     if dt is not None and dt != world.dt:
         world.step_count = int(round(world.time / dt))
@@ -132,7 +133,7 @@ def one_run(path, span, warmup, dt=None, explicit_contact=False):
            "load": os.getloadavg()[0]}
     after = _move_counts(world)
     if after is not None:  # the compiled move's passes and contact evaluations are its own
-        from chemotaxis.batch.move import (COUNT_BUILDS, COUNT_CG, COUNT_CONTACT,
+        from chemotaxis.move_kernel import (COUNT_BUILDS, COUNT_CG, COUNT_CONTACT,
                                             COUNT_JUMPS, COUNT_NEWTON, COUNT_PASSES,
                                             COUNT_STAGES)
         c0, m0 = before if before is not None else (0.0 * after[0], [0, 0, 0])
@@ -209,7 +210,7 @@ def ceiling_line(path):
         from studies.numerics.mechanics_ceiling import ceiling, pass_rate
     except ImportError:
         return
-    from chemotaxis.output.checkpoint import load_checkpoint
+    from chemotaxis.checkpoint import load_checkpoint  # the old name: any checkout has it
     world, _, _ = load_checkpoint(path)
     if not hasattr(world._batch, "forces_only"):  # code from before the one-pass kernels
         return

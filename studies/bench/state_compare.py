@@ -18,7 +18,7 @@ CASES = (("four-square", 8.0), ("sixteen-colony", 3.0))
 
 
 def end_state(name, t_end):
-    from chemotaxis.output.recording import RunRecorder
+    from chemotaxis.recording import RunRecorder  # the old name: any checkout has it
     from experiments.scenes import load_scene
     from experiments.world_scene import build_world
     _, scene, _ = load_scene(name)

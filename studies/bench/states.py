@@ -137,7 +137,7 @@ def describe(label, r):
 def make(out, scene=None, seed=0, t=None, source=None, overrides=()):
     """Write the benchmark checkpoint ``out``: a copy of ``source`` (an ensemble's kept
     state), or ``scene`` at ``seed`` run from t = 0 to ``t``."""
-    from chemotaxis.output.checkpoint import save_checkpoint
+    from chemotaxis.checkpoint import save_checkpoint  # the old name: any checkout has it
     from experiments.scenes import load_scene
     from experiments.scenes.world import build_world
     out = Path(out)

@@ -56,7 +56,7 @@ def parse_variant(text):
 
 
 def _one_run(name, span, warmup, overrides=()):
-    from chemotaxis.output.recording import RunRecorder
+    from chemotaxis.recording import RunRecorder  # the old name: any checkout has it
     _, scene, _ = load_scene(name, overrides)
     if not is_world_scene(scene):
         raise SystemExit(f"{name} is not a world scene")
