@@ -7,7 +7,7 @@ other surface), the largest residual such a jump left (``COUNT_JUMP_RESIDUAL``),
 failed implicit moves and the Newton iterations per stage, with the load.
 
 A move falls back when a stage's Newton iteration does not converge or a jump leaves a
-residual above :data:`chemotaxis.move_kernel.JUMP_FAIL`.  To tell the two apart, run the
+residual above :data:`chemotaxis.batch.move.JUMP_FAIL`.  To tell the two apart, run the
 same span in a checkout whose ``JUMP_FAIL`` is lifted (a git worktree with
 ``JUMP_FAIL = 1e30``, run by ``PYTHONPATH``): the fallbacks that remain are Newton's, and
 the largest residual is what the jumps would leave::
@@ -26,6 +26,7 @@ def count(path, span, dt=None, warmup=1.0):
     """The compiled move's counts over ``span`` T0 after ``warmup``, as a dict."""
     import numba
 
+    # the flat layout's name, so that older checkouts run this file too (chemotaxis.MOVED)
     from chemotaxis.move_kernel import (COUNT_FAILED, COUNT_JUMP_RESIDUAL, COUNT_JUMPS,
                                         COUNT_NEWTON, COUNT_STAGES, JUMP_FAIL)
     from studies.bench.checkpoint import load_world
