@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 from pathlib import Path
 
 #: the world's timers, and how the line names them
@@ -38,19 +37,11 @@ def per_gel_figures(r: dict) -> dict:
     return out
 
 
-def median_run(path, rounds_results):
-    """The run whose T0 per minute is the median of the rounds (the figures of one run)."""
-    rates = sorted(r["T0_per_min"] for r in rounds_results)
-    med = statistics.median(rates)
-    best = min(rounds_results, key=lambda r: abs(r["T0_per_min"] - med))
-    return best, rates
-
-
-def line(label, r, rates, ref):
+def line(label, r, ref):
     f, f0 = per_gel_figures(r), per_gel_figures(ref)
     parts = " ".join(f"{p} {f[p]:.2f}" for p in (*PARTS, "rest"))
     return (f"{label}: {r['gels']} gels, {r['cells']} cells, {r['T0_per_min']:.0f} T0/min "
-            f"[{min(rates):.0f}-{max(rates):.0f}] | {f['per_gel']:.2f} ms per gel per T0, "
+            f"[{r['T0_per_min_min']:.0f}-{r['T0_per_min_max']:.0f}] | {f['per_gel']:.2f} ms per gel per T0, "
             f"{f['per_gel'] / f0['per_gel']:.2f}x the square's | per gel per T0 (ms): {parts} | "
             f"grid {f['grid_ns_per_cell']:.1f} ns per cell per T0, "
             f"{f['grid_ns_per_cell'] / max(f0['grid_ns_per_cell'], 1e-30):.2f}x the square's | "
@@ -58,6 +49,7 @@ def line(label, r, rates, ref):
 
 
 def main(argv=None):
+    from studies.bench.checkpoint import summary
     from studies.bench.states import time_state
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--apart", nargs="+", default=[], help="checkpoints of gels apart, the square first")
@@ -88,10 +80,9 @@ def main(argv=None):
                   f"(load {r['load']:.2f})", flush=True)
     for kind, paths in groups:
         print(f"{kind}:")
-        ref, _ = median_run(paths[0], results[paths[0]])
+        ref = summary(results[paths[0]])   # the median run, with the range of the rounds
         for p in paths:
-            r, rates = median_run(p, results[p])
-            print("  " + line(Path(p).stem, r, rates, ref), flush=True)
+            print("  " + line(Path(p).stem, summary(results[p]), ref), flush=True)
     print(f"load average {os.getloadavg()} at the end")
 
 
