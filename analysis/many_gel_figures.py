@@ -22,13 +22,19 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from analysis.plots import _finish
+from analysis.plots import save_figure
 from gel_errors import ParameterError
 
 #: local nodes of an element's top (z+) face, counter-clockwise from above
 TOP_FACE = (4, 5, 7, 6)
 #: the variable the gels' faces are coloured by
 FACE_VARIABLE = "element_v"
+
+
+def _finish(fig, path):
+    if path is not None:
+        save_figure(fig, path, dpi=120)
+    return fig
 
 
 def _new_figure(size):
