@@ -22,13 +22,13 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numba
 import numpy as np
 
 from solution_field import kernels
+from studies.bench.solution import seconds_per_call
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -83,14 +83,7 @@ def _median_seconds(fns, min_time, rounds):
     times = [[] for _ in fns]
     for _ in range(rounds):
         for fn, out in zip(fns, times):
-            reps, start = 0, time.perf_counter()
-            while True:
-                fn()
-                reps += 1
-                elapsed = time.perf_counter() - start
-                if elapsed >= min_time:
-                    out.append(elapsed / reps)
-                    break
+            out.append(seconds_per_call(fn, min_time))
     return [(statistics.median(t), min(t)) for t in times]
 
 

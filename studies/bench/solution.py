@@ -29,7 +29,7 @@ from solution_field import SolutionGrid, kernels
 from solution_field import reference
 
 
-def _seconds_per_call(fn, min_time):
+def seconds_per_call(fn, min_time):
     """Seconds per call of ``fn``, calling it until ``min_time`` has passed."""
     reps, start = 0, time.perf_counter()
     while True:
@@ -43,7 +43,7 @@ def _seconds_per_call(fn, min_time):
 def _time(fn, min_time=0.2, runs=5):
     """Median seconds per call of ``fn`` over ``runs`` runs of at least ``min_time`` each."""
     fn()
-    return statistics.median(_seconds_per_call(fn, min_time) for _ in range(runs))
+    return statistics.median(seconds_per_call(fn, min_time) for _ in range(runs))
 
 
 def _time_interleaved(fns, min_time=0.1, runs=15):
@@ -57,7 +57,7 @@ def _time_interleaved(fns, min_time=0.1, runs=15):
     per_call = [[] for _ in fns]
     for _ in range(runs):
         for fn, out in zip(fns, per_call):
-            out.append(_seconds_per_call(fn, min_time))
+            out.append(seconds_per_call(fn, min_time))
     return [statistics.median(t) for t in per_call]
 
 
