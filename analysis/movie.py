@@ -8,8 +8,11 @@ the snapshots (``snapshot_u_floor`` and the ``snapshots`` group's node positions
 gel drawn as the convex hull of its nodes seen from above), which come only every
 ``snapshot_every`` (100-500 T0).
 
-:func:`write_movie` writes an mp4 through ffmpeg when ``ffmpeg`` is on the PATH and a GIF
-through pillow otherwise (or whenever the output name ends in ``.gif``).  A GIF holds its
+:func:`write_movie` writes an mp4 through ffmpeg when it finds one (:func:`ffmpeg_path`:
+``ffmpeg`` on the PATH, else the binary that the ``imageio-ffmpeg`` wheel ships, which
+``pip install -e ".[movie]"`` installs) and a GIF through pillow otherwise (or whenever
+the output name ends in ``.gif``).  An mp4 is several times smaller than the GIF of the
+same frames (``tests/test_movie.py`` measures it).  A GIF holds its
 frames in memory, so a GIF of more than ``GIF_MAX_FRAMES`` frames takes every k-th frame.
 The file is written under a temporary name and renamed when complete.
 
@@ -27,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
@@ -103,20 +107,39 @@ def movie_frames(path) -> MovieFrames:
                        floor["y"].values, floor.values.astype(float), outlines, "snapshots")
 
 
+def ffmpeg_path() -> str | None:
+    """The ffmpeg to write an mp4 with: ``ffmpeg`` on the PATH, else the one the
+    ``imageio-ffmpeg`` package ships (the ``movie`` extra), else None."""
+    found = shutil.which("ffmpeg")
+    if found is not None:
+        return found
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except RuntimeError:  # the package without its binary (a platform it has no wheel for)
+        return None
+
+
 def _writer(out: Path, fps: int):
     from matplotlib.animation import FFMpegWriter, PillowWriter
     if out.suffix.lower() == ".gif":
-        return PillowWriter(fps=fps)
-    if shutil.which("ffmpeg") is None:
-        raise ParameterError("out", str(out), "a .gif name: ffmpeg is not on the PATH, "
-                                 "so no mp4 can be written")
-    return FFMpegWriter(fps=fps)
+        return PillowWriter(fps=fps), None
+    ffmpeg = ffmpeg_path()
+    if ffmpeg is None:
+        raise ParameterError("out", str(out), "a .gif name: no ffmpeg on the PATH and no "
+                             "imageio-ffmpeg (pip install -e \".[movie]\"), so no mp4 can be "
+                             "written")
+    return FFMpegWriter(fps=fps, codec="h264"), ffmpeg
 
 
 def default_output(run) -> Path:
-    """``RUN.mp4`` beside the run file when ffmpeg is on the PATH, else ``RUN.gif``."""
+    """``RUN.mp4`` beside the run file when an ffmpeg is found (:func:`ffmpeg_path`), else
+    ``RUN.gif``."""
     run = Path(run)
-    return run.with_suffix(".mp4" if shutil.which("ffmpeg") else ".gif")
+    return run.with_suffix(".mp4" if ffmpeg_path() else ".gif")
 
 
 def _check_fps(fps) -> int:
@@ -160,7 +183,7 @@ def write_movie(run, out=None, fps: int = FPS, force: bool = False) -> tuple[Pat
         raise ParameterError("out", str(out), "a file that does not exist yet (or --force to "
                              "replace it)")
     check_figure_folder(out.parent, "out", out)  # before the frames are read
-    writer = _writer(out, fps)
+    writer, ffmpeg = _writer(out, fps)
     frames = movie_frames(run)
     n = frames.time.size
     stride = math.ceil(n / GIF_MAX_FRAMES) if out.suffix.lower() == ".gif" else 1
@@ -173,7 +196,8 @@ def write_movie(run, out=None, fps: int = FPS, force: bool = False) -> tuple[Pat
     except OSError as err:
         raise ParameterError("out", str(out), f"a writable file path ({err.strerror})") from None
     try:
-        with writer.saving(fig, tmp, dpi=100):
+        with rc_context({"animation.ffmpeg_path": ffmpeg} if ffmpeg else {}), \
+                writer.saving(fig, tmp, dpi=100):
             for k in chosen:
                 mesh.set_array(frames.u[k].T)
                 for patch, ring in zip(patches, frames.outlines[k]):

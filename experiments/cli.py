@@ -298,7 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--no-figures", action="store_true")
     analyze.set_defaults(func=_cmd_analyze)
     movie = sub.add_parser("movie", help="top view of the gels over the floor's u: mp4 with "
-                           "ffmpeg, else GIF (uses the run's frames, else its snapshots)")
+                           "ffmpeg (on the PATH or from imageio-ffmpeg), else GIF (uses the "
+                           "run's frames, else its snapshots)")
     movie.add_argument("run", help="netCDF file of a world run")
     movie.add_argument("--out", default=None, help="mp4 or gif file (default: beside the run)")
     movie.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")

@@ -1,6 +1,8 @@
-"""``chemotaxis movie``: frames recorded with run.frame_every, drawn as a GIF without ffmpeg."""
+"""``chemotaxis movie``: frames recorded with run.frame_every, drawn as a GIF without ffmpeg
+and as an mp4 through the ffmpeg of imageio-ffmpeg when none is on the PATH."""
 
 import shutil
+import sys
 
 import numpy as np
 import pytest
@@ -25,11 +27,32 @@ def tiny_run(tmp_path_factory):
     return out
 
 
-@pytest.fixture
-def no_ffmpeg(monkeypatch):
+def _hide_path_ffmpeg(monkeypatch):
     real = shutil.which
     monkeypatch.setattr(shutil, "which", lambda name, *a, **k: None if name == "ffmpeg"
                         else real(name, *a, **k))
+
+
+@pytest.fixture
+def no_ffmpeg(monkeypatch):
+    """Neither an ffmpeg on the PATH nor the imageio-ffmpeg package."""
+    _hide_path_ffmpeg(monkeypatch)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)   # its import then fails
+
+
+def test_without_ffmpeg_on_the_path_the_mp4_uses_imageio_ffmpegs_and_is_smaller_than_the_gif(
+        tiny_run, tmp_path, monkeypatch, capsys):
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    _hide_path_ffmpeg(monkeypatch)
+    run = tmp_path / tiny_run.name
+    shutil.copy(tiny_run, run)
+    assert main(["movie", str(run), "--fps", "5"]) == 0      # the default is then an mp4
+    mp4 = run.with_suffix(".mp4")
+    assert imageio_ffmpeg.count_frames_and_secs(str(mp4)) == (11, 2.2)   # 11 frames at 5 fps
+    assert main(["movie", str(run), "--fps", "5", "--out", str(tmp_path / "two.gif")]) == 0
+    # the same frames: the GIF is measured 5.9 times the mp4's size; at least 3 times
+    assert (tmp_path / "two.gif").stat().st_size > 3 * mp4.stat().st_size
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["two.gif", "two.mp4", "two.nc"]
 
 
 def test_frames_group_holds_floor_u_and_footprints_on_its_own_cadence(tiny_run):
