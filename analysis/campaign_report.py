@@ -25,7 +25,8 @@ end and ``lag`` before, settled when the partition is the same, the largest clus
 distance from the box centre and its body turn, the rings of four and the pinwheels; the
 clusters against time (consecutive windows of 1000 T0) with the largest cluster and the
 number of clusters averaged over seeds (min-max); every ring's verdict; the pinwheels per
-replica as a histogram; the settled count against ``need``; whether waves run along each
+replica as a histogram; the settled count against ``need``; the times to the first pair, to
+clusters of two or three and to one cluster (:mod:`analysis.cluster_milestones`); whether waves run along each
 cluster in a line, from the gels' firing order (:mod:`analysis.chain_waves`); with a folder of figures,
 every seed's clusters against time as ``<figures>/<folder>_clusters.png``.
 
@@ -109,11 +110,14 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     """The report of a folder of rows or colonies (any number of gels but four): the N-gel
     rule of :mod:`analysis.many_gels` per seed, the clusters against time with their spread
     over seeds, the rings of four at the end, the pinwheels per replica and the settled
-    count (the same cluster partition at the end and ``lag`` before), and the waves along every
+    count (the same cluster partition at the end and ``lag`` before), the times to the first
+    pair, to clusters of two or three and to one cluster
+    (:mod:`analysis.cluster_milestones`), and the waves along every
 cluster in a line (:func:`analysis.chain_waves.chain_waves_text`); with a folder of
     ``figures``, the figure of every seed's clusters against time,
     ``<figures>/<folder>_clusters.png`` (:func:`analysis.many_gel_figures.plot_cluster_timeline`)."""
     from analysis.chain_waves import chain_waves_text
+    from analysis.cluster_milestones import milestones, milestones_markdown
     from analysis.many_gels import campaign_text, classify_clusters
     results = [classify_clusters(ds, rule, lag=lag, label=f"seed {seed}") for seed, ds in replicas]
     sizes = sorted({int(ds.sizes["gel"]) for _, ds in replicas})
@@ -122,6 +126,11 @@ cluster in a line (:func:`analysis.chain_waves.chain_waves_text`); with a folder
              f"{'/'.join(map(str, sizes))} gels, up to {t_end:.0f} T0", ""]
     parts += [f"- {note}" for note in notes] + ([""] if notes else [])
     parts.append(campaign_text(results, need, rule))
+    parts += ["", "stages of gathering (analysis.cluster_milestones; the end of the first window "
+              "in which each holds, T0; first touch: the first record within "
+              f"{rule.contact_gap:g} L0):", "",
+              milestones_markdown(milestones(ds, r, rule.contact_gap)
+                                  for (_, ds), r in zip(replicas, results))]
     waves = chain_waves_text(replicas, results)
     if waves:
         parts += ["", waves]
