@@ -394,6 +394,9 @@ def test_the_campaign_table_reads_a_folder_of_colonies(tmp_path, capsys):
     assert "- replicas with n pinwheels: 0: 1, 1: 0, 2: 1, 3: 0, 4: 0" in out
     assert "settled (the same cluster partition at the end and 1000 T0 before): 2 of 2" in out
     assert "old: ring state" not in out
+    # the senses of the two pinwheels (seed 0's, in clusters of their own: not neighbours)
+    assert "all replicas): 1 ccw, 1 cw; two-sided binomial p = 1 against even odds" in out
+    assert "- no two pinwheels of a replica are neighbours" in out
 
 
 ROW_SCREEN = Path(__file__).resolve().parents[1] / "results" / "many-gels" / "eight-row-random-phase"
