@@ -95,6 +95,35 @@ def folder_replicas(folder) -> list[tuple[int, Path]]:
     return sorted(out)
 
 
+def folder_failures(folder) -> list[tuple[int, str, str]]:
+    """(seed, check, stop reason) of every seed that ``manifest.json`` marks failed, in seed
+    order (none without a manifest): the replicas the tables leave out."""
+    manifest = Path(folder) / "manifest.json"
+    if not manifest.exists():
+        return []
+    seeds = json.loads(manifest.read_text()).get("seeds", {})
+    return sorted((int(key), str(e.get("check") or e.get("error_type") or "error"),
+                   str(e.get("stop_reason") or e.get("error") or ""))
+                  for key, e in seeds.items() if e.get("state") == "failed")
+
+
+def failures_note(folder) -> str | None:
+    """One line naming the failed seeds and where each stopped (None when none failed)."""
+    failed = folder_failures(folder)
+    if not failed:
+        return None
+    at = [f"seed {seed} ({check}{_stop_time(reason)})" for seed, check, reason in failed]
+    return (f"{len(failed)} seed(s) stopped by a failed check or an error, left out of the "
+            "tables: " + ", ".join(at))
+
+
+def _stop_time(reason: str) -> str:
+    marker = " at t = "
+    if marker not in reason:
+        return ""
+    return ", t = " + reason.split(marker, 1)[1].split(":", 1)[0].split(",", 1)[0]
+
+
 def load_replicas(folder) -> list[tuple[int, xr.Dataset]]:
     """(seed, dataset loaded in memory) of every finished replica of ``folder``."""
     out = []

@@ -3,6 +3,8 @@
 
 For each ensemble folder (its manifest and one netCDF per replica, compacted or not):
 
+* a note naming the seeds that a failed check stopped (the manifest's), which the tables
+  leave out (:func:`analysis.campaign.failures_note`);
 * one row per seed: the rule's class (:mod:`analysis.assembly`) at the end and
   ``lag`` (1000 T0) before it, settled or not, the figures behind the class, and beside
   them the old rules: the ring state of the last 2000 T0 (:func:`analysis.ring_timeline.ring_state`:
@@ -49,7 +51,7 @@ from pathlib import Path
 from analysis.assembly import AssemblyRule, cycle_clusters
 from analysis.campaign import (SETTLE_LAG, SETTLED_NEEDED, TIMELINE_FIRST, TIMELINE_STEP,
                                class_timeline, compare_ensembles, comparison_text, contrast_text,
-                               extension_text, plot_class_timeline, seed_results, seed_table,
+                               extension_text, failures_note, plot_class_timeline, seed_results, seed_table,
                                summary_text, timeline_text)
 from analysis.extensions import load_extended, same_scene
 from gel_errors import ParameterError
@@ -83,6 +85,8 @@ def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline:
                   figures=None, first: float = TIMELINE_FIRST, step: float = TIMELINE_STEP,
                   old: bool = True, need: int = SETTLED_NEEDED, extensions=()) -> str:
     replicas, notes = load_extended(folder, extensions)
+    failed = failures_note(folder)
+    notes = notes + ([failed] if failed else [])
     if any(ds.sizes.get("gel") != 4 for _, ds in replicas):
         return many_gel_report(folder, replicas, notes, rule, lag, need, figures)
     results = seed_results(replicas, rule, lag)

@@ -162,6 +162,30 @@ def test_a_folder_is_read_through_its_manifest(tmp_path):
         folder_replicas(tmp_path / "missing")
 
 
+def test_the_seeds_a_failed_check_stopped_are_named_with_their_check_and_time(tmp_path, capsys):
+    from analysis.campaign import failures_note, folder_failures
+    from experiments.tables import run
+    assert failures_note(tmp_path) is None                        # no manifest
+    ds = _square(_steady(0.7), t_end=1200.0)
+    ds.to_netcdf(tmp_path / "x-seed0003.nc")
+    reason = ("stopped by a failed check at t = 812.5: stability check 'inverted_element' "
+              "failed, at gel 1 element 7, step 6500, t = 812.5: value -0.02")
+    manifest = {"seeds": {"3": {"state": "done", "file": "x-seed0003.nc"},
+                          "5": {"state": "failed", "check": "inverted_element",
+                                "stop_reason": reason},
+                          "4": {"state": "failed", "error_type": "MemoryError"},
+                          "6": {"state": "running"}}}
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    assert [(s, c) for s, c, _ in folder_failures(tmp_path)] == [(4, "MemoryError"),
+                                                                  (5, "inverted_element")]
+    note = ("2 seed(s) stopped by a failed check or an error, left out of the tables: "
+            "seed 4 (MemoryError), "
+            "seed 5 (inverted_element, t = 812.5)")
+    assert failures_note(tmp_path) == note
+    run(["campaign", str(tmp_path)])
+    assert f"- {note}" in capsys.readouterr().out
+
+
 def test_the_study_prints_the_tables_and_draws_the_figure(tmp_path, capsys):
     from experiments.tables import run
     main = lambda argv: run(["campaign", *argv])  # noqa: E731 (chemotaxis table campaign)
