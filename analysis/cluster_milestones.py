@@ -15,7 +15,9 @@ window in which it holds:
   gels all hold two or three, and together they hold at least half the gels;
 * **all in clusters**: no gel is alone;
 * **one cluster**: one cluster holds every gel;
-* **kept**: one cluster of every gel in the last window as well.
+* **kept**: one cluster of every gel in the last window as well;
+* **held**: of the windows from the first one cluster on, how many hold one cluster (a
+  row that gathers and parts again holds it in some of them only).
 
 A stage that never holds has the time NaN, printed ``-``.  Reads the rule's results only.
 """
@@ -46,6 +48,7 @@ class Milestones:
     all_in_clusters: float
     one_cluster: float
     kept: bool
+    held: tuple[int, int] = (0, 0)     # (windows with one cluster, windows since the first)
 
 
 def _first(windows, holds) -> float:
@@ -75,13 +78,15 @@ def milestones(ds, result, gap: float = 1.0) -> Milestones:
     :class:`analysis.many_gels.ManyGelResult`) and its dataset ``ds`` (for the first touch).
     ``gap``: the rule's contact gap (L0)."""
     n, ws = result.n_gels, result.windows
+    one = _first(ws, lambda w: w.largest == n)
+    since = [w for w in ws if w.t_end >= one]          # none when one cluster never forms
     return Milestones(
         result.label, first_touch(ds, gap),
         _first(ws, lambda w: w.n_clusters >= 1),
         _first(ws, lambda w: _small(w, n)),
         _first(ws, lambda w: min(w.sizes) >= 2),
-        _first(ws, lambda w: w.largest == n),
-        bool(ws and ws[-1].largest == n))
+        one, bool(ws and ws[-1].largest == n),
+        (sum(w.largest == n for w in since), len(since)))
 
 
 def _cell(x: float) -> str:
@@ -104,15 +109,18 @@ def milestones_markdown(stages) -> str:
     """A Markdown table: one row per replica, then the median (min-max) over the replicas
     that reached each stage, and how many did."""
     stages = list(stages)
-    head = ["replica"] + [name for name, _ in FIELDS] + ["one cluster at the end"]
-    rows = [[m.label] + [_cell(getattr(m, key)) for _, key in FIELDS] + [str(m.kept)]
+    head = ["replica"] + [name for name, _ in FIELDS] + ["one cluster at the end",
+                                                         "windows in one cluster since"]
+    rows = [[m.label] + [_cell(getattr(m, key)) for _, key in FIELDS]
+            + [str(m.kept), f"{m.held[0]} of {m.held[1]}" if m.held[1] else "-"]
             for m in stages]
     rows.append(["median (min-max)"] + [_spread(getattr(m, key) for m in stages)
-                                        for _, key in FIELDS] + [""])
+                                        for _, key in FIELDS] + ["", ""])
     rows.append(["replicas reaching it"]
                 + [f"{sum(np.isfinite(getattr(m, key)) for m in stages)} of {len(stages)}"
                    for _, key in FIELDS]
-                + [f"{sum(m.kept for m in stages)} of {len(stages)}"])
+                + [f"{sum(m.kept for m in stages)} of {len(stages)}",
+                   f"{sum(m.held[0] for m in stages)} of {sum(m.held[1] for m in stages)}"])
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)

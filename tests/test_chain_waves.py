@@ -103,4 +103,4 @@ def test_the_campaign_table_says_whether_waves_run_along_a_row(tmp_path, capsys)
     assert f"- seed 0: cluster of 8: travelling from gel {first}" in out
     # and the stages of gathering: this row is one cluster from the first window on
     stages = out[out.index("stages of gathering"):].splitlines()
-    assert "| seed 0 | 0 | 1000 | - | 1000 | 1000 | True |" in stages
+    assert "| seed 0 | 0 | 1000 | - | 1000 | 1000 | True | 2 of 2 |" in stages

@@ -47,7 +47,12 @@ def test_pairs_then_fours_then_one_row_pass_every_stage_at_its_window():
     assert m.first_touch == pytest.approx(1000.0)
     assert (m.first_pair, m.small_clusters, m.all_in_clusters, m.one_cluster) == (
         2000.0, 2000.0, 2000.0, 4000.0)
-    assert m.kept
+    assert m.kept and m.held == (1, 1)
+
+
+def test_a_row_that_gathers_and_parts_again_holds_one_cluster_in_some_windows_only():
+    m = _stages(_row([ALONE, EIGHT, FOURS, EIGHT, FOURS]))
+    assert m.one_cluster == 2000.0 and not m.kept and m.held == (2, 4)
 
 
 def test_a_row_that_jumps_to_fours_has_no_stage_of_two_or_three():
@@ -72,7 +77,7 @@ def test_a_row_that_never_touches_has_no_stage_and_prints_dashes():
     assert all(math.isnan(x) for x in (m.first_touch, m.first_pair, m.one_cluster))
     text = milestones_markdown([m, _stages(_row([ALONE, PAIRS, FOURS, EIGHT]), "seed 1")])
     lines = text.splitlines()
-    assert lines[2].startswith("| seed 9 | - | - | - | - | - | False |")
+    assert lines[2] == "| seed 9 | - | - | - | - | - | False | - |"
     assert lines[-2] == "| median (min-max) | 1000 (1000-1000) | 2000 (2000-2000) | " \
-        "2000 (2000-2000) | 2000 (2000-2000) | 4000 (4000-4000) |  |"
-    assert lines[-1].endswith("| 1 of 2 | 1 of 2 | 1 of 2 | 1 of 2 | 1 of 2 | 1 of 2 |")
+        "2000 (2000-2000) | 2000 (2000-2000) | 4000 (4000-4000) |  |  |"
+    assert lines[-1].endswith("| 1 of 2 | 1 of 2 | 1 of 2 | 1 of 2 | 1 of 2 | 1 of 2 | 1 of 1 |")
