@@ -184,3 +184,66 @@ def min_corner_jacobians(d, nb, worst, bad):
     for i in range(nb):
         if bad[i] != 0.0:
             worst[i] = np.nan
+
+
+@njit(cache=True)
+def corner_guard_element(d, i, kappa, j_min, out):
+    """The corner guard's force on the eight corners of block element ``i`` into
+    ``out (8, 3)`` (overwritten): for every corner ``l`` whose Jacobian
+    ``J_l = e_x . (e_y x e_z)`` (the +x, +y, +z edges through it, as
+    :func:`min_corner_jacobians`) is below ``j_min``, ``kappa (j_min - J_l) dJ_l/dr``.
+    It is minus the gradient of ``(kappa / 2) sum_l max(0, j_min - J_l)^2``, and with
+    ``dJ/de_x = e_y x e_z`` (and cyclically) each edge's term goes to its two ends with
+    opposite signs, so the forces sum to zero.
+
+    Equation: docs/model.md, "Corner guard".
+    """
+    for l in range(8):
+        for a in range(3):
+            out[l, a] = 0.0
+    for l in range(8):
+        a0 = l & 6
+        b0 = l & 5
+        c0 = l & 3
+        exx = d[a0 | 1, 0, i] - d[a0, 0, i]
+        exy = d[a0 | 1, 1, i] - d[a0, 1, i]
+        exz = d[a0 | 1, 2, i] - d[a0, 2, i]
+        eyx = d[b0 | 2, 0, i] - d[b0, 0, i]
+        eyy = d[b0 | 2, 1, i] - d[b0, 1, i]
+        eyz = d[b0 | 2, 2, i] - d[b0, 2, i]
+        ezx = d[c0 | 4, 0, i] - d[c0, 0, i]
+        ezy = d[c0 | 4, 1, i] - d[c0, 1, i]
+        ezz = d[c0 | 4, 2, i] - d[c0, 2, i]
+        # the three cross products: dJ/de_x, dJ/de_y, dJ/de_z
+        gxx = eyy * ezz - eyz * ezy
+        gxy = eyz * ezx - eyx * ezz
+        gxz = eyx * ezy - eyy * ezx
+        gyx = ezy * exz - ezz * exy
+        gyy = ezz * exx - ezx * exz
+        gyz = ezx * exy - ezy * exx
+        gzx = exy * eyz - exz * eyy
+        gzy = exz * eyx - exx * eyz
+        gzz = exx * eyy - exy * eyx
+        jac = exx * gxx + exy * gxy + exz * gxz
+        if not jac < j_min:
+            continue
+        c = kappa * (j_min - jac)
+        out[a0 | 1, 0] += c * gxx
+        out[a0 | 1, 1] += c * gxy
+        out[a0 | 1, 2] += c * gxz
+        out[a0, 0] -= c * gxx
+        out[a0, 1] -= c * gxy
+        out[a0, 2] -= c * gxz
+        out[b0 | 2, 0] += c * gyx
+        out[b0 | 2, 1] += c * gyy
+        out[b0 | 2, 2] += c * gyz
+        out[b0, 0] -= c * gyx
+        out[b0, 1] -= c * gyy
+        out[b0, 2] -= c * gyz
+        out[c0 | 4, 0] += c * gzx
+        out[c0 | 4, 1] += c * gzy
+        out[c0 | 4, 2] += c * gzz
+        out[c0, 0] -= c * gzx
+        out[c0, 1] -= c * gzy
+        out[c0, 2] -= c * gzz
+

@@ -88,7 +88,8 @@ class Gel:
         element_forces(self.node_positions, self.mesh.element_nodes, coeff, power, p.chi0,
                        p.chi1, p.c0v0, p.phi0, self.face_area_vectors, self.element_volume,
                        self.element_centroid, self.element_phi, self.element_pressure,
-                       self.element_min_jacobian, self.node_contrib)
+                       self.element_min_jacobian, self.node_contrib, p.corner_guard,
+                       p.corner_guard_below)
         self.geometry_current = True
 
     def compute_velocity(self, extra_force: np.ndarray | None = None) -> np.ndarray:

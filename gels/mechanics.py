@@ -52,7 +52,8 @@ from numba import njit, prange
 
 from gels.constitutive import mobility, osmotic_pressure
 from gels.element_block import (BLOCK, block_geometry, block_scratch, corner_f1,
-                                corner_face_sum, min_corner_jacobians, store_centroids)
+                                corner_face_sum, corner_guard_element, min_corner_jacobians,
+                                store_centroids)
 
 ELEMENTS_PER_CHUNK = 64
 """Elements per parallel work item of :func:`element_forces` (results do not depend on it)."""
@@ -75,11 +76,15 @@ def element_state(vol, has_pi, pi_c, pi_power, chi0, chi1, c0v0, phi0):
 @njit(cache=True)
 def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_power, chi0,
                   chi1, c0v0, phi0, face_area_vectors, element_volume, element_centroid,
-                  element_phi, element_pressure, element_min_jacobian, node_contrib):
+                  element_phi, element_pressure, element_min_jacobian, node_contrib,
+                  guard_k, guard_j):
     """The elements ``m0 <= m < m1``, block by block (:mod:`gels.element_block`): face
     areas, volume, phi, pressure, centre, smallest corner Jacobian and the F1 + F2 share
     of each corner into ``node_contrib (ne, 8, 3)``.  The interaction coefficient of
-    element m is ``pi_coeff[m] * pi_scale`` when ``pi_coeff`` is not empty.
+    element m is ``pi_coeff[m] * pi_scale`` when ``pi_coeff`` is not empty.  With
+    ``guard_k > 0`` an element with a corner Jacobian below ``guard_j`` adds the corner
+    guard's force (:func:`gels.element_block.corner_guard_element`); the others are
+    untouched, bit for bit.
 
     A lone gel's element pass (:func:`element_forces`); the world's one-pass
     :func:`chemotaxis.batch.mechanics.batch_mechanics` calls the same pieces.
@@ -87,6 +92,7 @@ def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_
     Equation: docs/model.md, "Gel geometry", "Pressure" and "Forces".
     """
     d, origin, fa, vol, s, q, worst, bad = block_scratch()
+    guard = np.empty((8, 3))
     has_pi = pi_coeff.shape[0] > 0
     k = c0v0 / 12.0
     for mb in range(m0, m1, BLOCK):
@@ -111,12 +117,22 @@ def element_range(node_positions, element_nodes, m0, m1, pi_coeff, pi_scale, pi_
                 for i in range(nb):
                     node_contrib[mb + i, l, a] = (corner_f1(d, s, l, a, i, k)
                                                   + q[i] * corner_face_sum(fa, l, a, i))
+        if guard_k > 0.0:
+            for i in range(nb):
+                if worst[i] < guard_j:
+                    corner_guard_element(d, i, guard_k, guard_j, guard)
+                    for l in range(8):  # (F1 + guard) + P/4 faces, as the world's passes
+                        for a in range(3):
+                            node_contrib[mb + i, l, a] = (
+                                (corner_f1(d, s, l, a, i, k) + guard[l, a])
+                                + q[i] * corner_face_sum(fa, l, a, i))
 
 
 @njit(cache=True, parallel=True)
 def element_forces(node_positions, element_nodes, pi_coeff, pi_power, chi0, chi1, c0v0, phi0,
                    face_area_vectors, element_volume, element_centroid, element_phi,
-                   element_pressure, element_min_jacobian, node_contrib):
+                   element_pressure, element_min_jacobian, node_contrib, guard_k=0.0,
+                   guard_j=0.0):
     """One pass over elements: geometry, phi, pressure and each corner's force share.
 
     Writes face areas ``(ne, 6, 3)``, volumes, centres ``(ne, 3)``, phi, pressure,
@@ -125,7 +141,9 @@ def element_forces(node_positions, element_nodes, pi_coeff, pi_power, chi0, chi1
     ``node_contrib (ne, 8, 3)``: the F1 + F2 that element m exerts on its local node
     l.  The interaction pressure is ``pi_int = pi_coeff[m] * phi**pi_power``
     (``pi_coeff`` of length 0 means none); a BZ gel storing the catalyst amount
-    ``W = v V`` has ``pi_int = chi* v phi = (chi* W / phi0) phi**2``.
+    ``W = v V`` has ``pi_int = chi* v phi = (chi* W / phi0) phi**2``.  ``guard_k``,
+    ``guard_j``: the corner guard's stiffness and threshold (docs/model.md, "Corner
+    guard"; 0: off).
 
     The work is :func:`element_range` over chunks of :data:`ELEMENTS_PER_CHUNK` elements.
 
@@ -138,7 +156,7 @@ def element_forces(node_positions, element_nodes, pi_coeff, pi_power, chi0, chi1
         element_range(node_positions, element_nodes, m0, min(m0 + ELEMENTS_PER_CHUNK, n_el),
                       pi_coeff, 1.0, pi_power, chi0, chi1, c0v0, phi0, face_area_vectors,
                       element_volume, element_centroid, element_phi, element_pressure,
-                      element_min_jacobian, node_contrib)
+                      element_min_jacobian, node_contrib, guard_k, guard_j)
 
 
 @njit(cache=True, inline="always")

@@ -57,6 +57,8 @@ class GelParams:
     chi0, chi1 : chi(phi, T) = chi0(T) + chi1 phi.
     lambda0 : mobility scale Lambda0 of eq. R 15, > 0.
     temperature, delta_h, delta_s : optional; when given, chi0 is computed from them.
+    corner_guard, corner_guard_below : the corner guard's stiffness (0: off, the default)
+        and the corner Jacobian below which it acts (docs/model.md, "Corner guard").
     """
 
     phi0: float = key(0.139, unit="1", kind=real, test=between(0.0, 1.0, open_low=True,
@@ -78,6 +80,17 @@ class GelParams:
                                 meaning="enthalpy change per monomer over k")
     delta_s: float | None = key(None, unit="1", kind=real, allowed="a finite real number",
                                 meaning="entropy change per monomer over k")
+    corner_guard: float = key(0.0, unit="1", kind=real, test=between(0.0, 0.1),
+                              allowed="0 <= corner_guard <= 0.1 (0: off)",
+                              meaning="stiffness kappa of the corner guard, an energy "
+                              "(kappa/2) (J_min - J)^2 per corner whose Jacobian J is below "
+                              "J_min (project; docs/model.md, Corner guard)")
+    corner_guard_below: float = key(0.3, unit="1", kind=real,
+                                    test=between(0.01, 1.0, open_low=False),
+                                    allowed="0.01 <= corner_guard_below <= 1 (L0^3; the "
+                                    "reference cube's corner Jacobian is 1)",
+                                    meaning="the corner Jacobian J_min below which the "
+                                    "corner guard acts")
 
     def __post_init__(self):
         check_fields(self)

@@ -63,6 +63,43 @@ def min_corner_jacobian(node_positions, element_nodes):
     return np.min(np.stack(dets, axis=1), axis=1)
 
 
+def corner_jacobians(node_positions, element_nodes):
+    """Every corner Jacobian ``(ne, 8)``: the triple product of the +x, +y, +z edges
+    through the corner."""
+    corners = node_positions[element_nodes]
+    out = np.empty(corners.shape[:2])
+    for l in range(8):
+        ex = corners[:, (l & 6) | 1] - corners[:, l & 6]
+        ey = corners[:, (l & 5) | 2] - corners[:, l & 5]
+        ez = corners[:, (l & 3) | 4] - corners[:, l & 3]
+        out[:, l] = np.einsum("md,md->m", ex, np.cross(ey, ez))
+    return out
+
+
+def corner_guard_energy(node_positions, element_nodes, kappa, j_min):
+    """``(kappa / 2) sum over corners of max(0, j_min - J)^2`` (docs/model.md, "Corner
+    guard")."""
+    short = np.maximum(0.0, j_min - corner_jacobians(node_positions, element_nodes))
+    return 0.5 * kappa * float(np.sum(short * short))
+
+
+def corner_guard_forces(node_positions, element_nodes, kappa, j_min):
+    """Minus the gradient of :func:`corner_guard_energy`, ``(n_nodes, 3)``, by scattering
+    ``kappa (j_min - J) dJ/dr`` of every corner below ``j_min`` to its four nodes."""
+    corners = node_positions[element_nodes]
+    force = np.zeros(node_positions.shape)
+    for l in range(8):
+        ends = [((l & 6) | 1, l & 6), ((l & 5) | 2, l & 5), ((l & 3) | 4, l & 3)]
+        e = [corners[:, hi] - corners[:, lo] for hi, lo in ends]
+        grads = [np.cross(e[1], e[2]), np.cross(e[2], e[0]), np.cross(e[0], e[1])]
+        jac = np.einsum("md,md->m", e[0], grads[0])
+        c = kappa * np.maximum(0.0, j_min - jac)[:, None]
+        for (hi, lo), g in zip(ends, grads):
+            np.add.at(force, element_nodes[:, hi], c * g)
+            np.add.at(force, element_nodes[:, lo], -c * g)
+    return force
+
+
 def element_pressure(phi, pi_int, chi0, chi1, c0v0, phi0):
     p = osmotic_pressure(phi, chi0, chi1, c0v0, phi0)
     return p + pi_int if pi_int is not None and np.size(pi_int) else p

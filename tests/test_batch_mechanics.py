@@ -61,7 +61,8 @@ def _run_pass(gels, extra, kind, out=None):
                     per(lambda g: g.params.c0v0), per(lambda g: g.params.phi0),
                     per(lambda g: g.params.lambda0), nes, extra, floor, kind, out["fa"],
                     out["vol"], out["cen"], out["phi"], out["pres"], out["jac"], out["f1"],
-                    out["faces"], np.zeros((nn, 3)), np.zeros(nn), out["v"])
+                    out["faces"], np.zeros((nn, 3)), np.zeros(nn), out["v"],
+                    per(lambda g: g.params.corner_guard), per(lambda g: g.params.corner_guard_below))
     return out, ns, es
 
 

@@ -176,6 +176,8 @@ class GelBatch:
         self.c0v0 = np.array([g.params.c0v0 for g in gels], dtype=np.float64)
         self.phi0 = np.array([g.params.phi0 for g in gels], dtype=np.float64)
         self.lambda0 = np.array([g.params.lambda0 for g in gels], dtype=np.float64)
+        self.guard_k = np.array([g.params.corner_guard for g in gels], dtype=np.float64)
+        self.guard_j = np.array([g.params.corner_guard_below for g in gels], dtype=np.float64)
         self.pi_factor = np.array([g.chemistry.params.chi_star / g.params.phi0 for g in gels],
                                   dtype=np.float64)
         self.q = np.array([g.chemistry.params.q for g in gels], dtype=np.float64)
@@ -273,7 +275,7 @@ class GelBatch:
                         self.face_area_vectors, self.element_volume, self.element_centroid,
                         self.element_phi, self.element_pressure, self.element_min_jacobian,
                         self.corner_f1, self.corner_faces, self.node_force, self.node_phi,
-                        self.node_velocity)
+                        self.node_velocity, self.guard_k, self.guard_j)
 
     def mechanical_rates(self, with_extra, seed=0):
         """:func:`gels.checks.mechanical_rates` of every gel, one force-only pass per

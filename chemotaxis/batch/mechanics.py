@@ -45,7 +45,7 @@ from numba import njit, prange
 
 from gels.constitutive import mobility
 from gels.element_block import (BLOCK, block_geometry, block_scratch, corner_face_sum,
-                                min_corner_jacobians, store_centroids)
+                                corner_guard_element, min_corner_jacobians, store_centroids)
 from gels.element_block import corner_f1 as block_corner_f1
 from gels.mechanics import element_state
 
@@ -54,16 +54,21 @@ from gels.mechanics import element_state
 FORCES, FULL, PRESSURE = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi_power, chi0,
                   chi1, c0v0, phi0, lambda0, node_element_start, extra_force, has_extra,
                   floor_mode, kind, face_area_vectors, element_volume, element_centroid,
                   element_phi, element_pressure, element_min_jacobian, corner_f1,
-                  corner_faces, node_force, node_phi, node_velocity):
+                  corner_faces, node_force, node_phi, node_velocity, guard_k, guard_j):
     """One gel of :func:`batch_mechanics`: nodes ``n0:n1``, elements ``m0:m1`` (stacked
     numbering), ``pi_c = W[m] pi_scale`` with power ``pi_power``; the elements block by
-    block (:mod:`gels.element_block`)."""
+    block (:mod:`gels.element_block`).  With ``guard_k > 0`` the corner guard's force of
+    an element with a corner Jacobian below ``guard_j`` joins its F1 share (so a
+    pressure-only pass, which reuses the stored share, has it too); other elements are
+    untouched, bit for bit."""
     d, origin, fa, vol, s, q, worst, bad = block_scratch()
+    guard = np.empty((8, 3))
+    guarded = guard_k > 0.0
     share = np.empty((8, 3, BLOCK))  # each corner's F1 + F2, and in a full pass its parts
     f1b = np.empty((8, 3, BLOCK))
     gb = np.empty((8, 3, BLOCK))
@@ -112,6 +117,14 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
                         f1b[l, a, i] = f1
                         gb[l, a, i] = g
                         share[l, a, i] = f1 + q[i] * g
+            if guarded:
+                for i in range(nb):
+                    if worst[i] < guard_j:
+                        corner_guard_element(d, i, guard_k, guard_j, guard)
+                        for l in range(8):  # the guard joins the stored F1 share
+                            for a in range(3):
+                                f1b[l, a, i] += guard[l, a]
+                                share[l, a, i] = f1b[l, a, i] + q[i] * gb[l, a, i]
             for i in range(nb):  # the stored parts, element by element
                 m = mb + i
                 element_min_jacobian[m] = worst[i]
@@ -128,6 +141,16 @@ def gel_mechanics(node_positions, element_nodes, n0, n1, m0, m1, W, pi_scale, pi
                     for i in range(nb):
                         share[l, a, i] = (block_corner_f1(d, s, l, a, i, k)
                                           + q[i] * corner_face_sum(fa, l, a, i))
+            if guarded:
+                min_corner_jacobians(d, nb, worst, bad)
+                for i in range(nb):
+                    if worst[i] < guard_j:
+                        corner_guard_element(d, i, guard_k, guard_j, guard)
+                        for l in range(8):  # (F1 + guard) + P/4 faces, as the full pass
+                            for a in range(3):
+                                share[l, a, i] = ((block_corner_f1(d, s, l, a, i, k)
+                                                   + guard[l, a])
+                                                  + q[i] * corner_face_sum(fa, l, a, i))
         for i in range(nb):  # into the nodes in element order (module docstring)
             p = element_phi[mb + i]
             for l in range(8):
@@ -157,7 +180,7 @@ def batch_mechanics(node_start, element_start, node_positions, element_nodes, W,
                     pi_power, chi0, chi1, c0v0, phi0, lambda0, node_element_start, extra_force,
                     floor_mode, kind, face_area_vectors, element_volume, element_centroid,
                     element_phi, element_pressure, element_min_jacobian, corner_f1,
-                    corner_faces, node_force, node_phi, node_velocity):
+                    corner_faces, node_force, node_phi, node_velocity, guard_k, guard_j):
     """:meth:`gels.Gel.compute_velocity` of every gel (BZ interaction, no filaments), in
     one pass per gel of the given ``kind`` (module docstring).
 
@@ -168,7 +191,9 @@ def batch_mechanics(node_start, element_start, node_positions, element_nodes, W,
     ``extra_force (N, 3)`` or ``(0, 3)``; ``floor_mode`` per node: 0 free, 1 zero z
     velocity, 2 anchored.  ``corner_f1`` and ``corner_faces (E, 8, 3)`` hold the W-free
     parts of the corner forces (written by a full pass, read by a pressure-only one);
-    ``node_force (N, 3)`` and ``node_phi (N,)`` are work arrays.
+    ``node_force (N, 3)`` and ``node_phi (N,)`` are work arrays.  ``guard_k``,
+    ``guard_j`` per gel: the corner guard's stiffness (0: off) and threshold
+    (docs/model.md, "Corner guard").
     """
     has_extra = extra_force.shape[0] > 0
     for g in prange(node_start.shape[0] - 1):
@@ -178,4 +203,4 @@ def batch_mechanics(node_start, element_start, node_positions, element_nodes, W,
                       extra_force, has_extra, floor_mode, kind, face_area_vectors,
                       element_volume, element_centroid, element_phi, element_pressure,
                       element_min_jacobian, corner_f1, corner_faces, node_force, node_phi,
-                      node_velocity)
+                      node_velocity, guard_k[g], guard_j[g])

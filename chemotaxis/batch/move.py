@@ -100,12 +100,12 @@ def _mechanics(mech, positions, extra, velocity):
     (node_start, element_start, element_nodes, W, pi_factor, chi0, chi1, c0v0, phi0, lambda0,
      node_element_start, floor_mode, face_area_vectors, element_volume, element_centroid,
      element_phi, element_pressure, element_min_jacobian, corner_f1, corner_faces, node_force,
-     node_phi, _) = mech
+     node_phi, _, guard_k, guard_j) = mech
     batch_mechanics(node_start, element_start, positions, element_nodes, W, pi_factor, 2, chi0,
                     chi1, c0v0, phi0, lambda0, node_element_start, extra, floor_mode, FORCES,
                     face_area_vectors, element_volume, element_centroid, element_phi,
                     element_pressure, element_min_jacobian, corner_f1, corner_faces,
-                    node_force, node_phi, velocity)
+                    node_force, node_phi, velocity, guard_k, guard_j)
 
 
 @njit(cache=True)

@@ -207,4 +207,4 @@ def _mech_of(b):
             b.c0v0, b.phi0, b.lambda0, b.node_element_start, b.floor_mode, b.face_area_vectors,
             b.element_volume, b.element_centroid, b.element_phi, b.element_pressure,
             b.element_min_jacobian, b.corner_f1, b.corner_faces, b.node_force, b.node_phi,
-            b.node_element)
+            b.node_element, b.guard_k, b.guard_j)
