@@ -246,4 +246,3 @@ def corner_guard_element(d, i, kappa, j_min, out):
         out[c0, 0] -= c * gzx
         out[c0, 1] -= c * gzy
         out[c0, 2] -= c * gzz
-
