@@ -164,3 +164,60 @@ def test_the_light_calibration_branches_and_a_faint_light_leaves_the_dark_run(da
     calibrate(dark_file, SCENE, 2, [], 3e-2, [0], 1.5, tmp_path)
     with xr.open_dataset(tmp_path / f"{SCENE}-seed0002-phi0.03.nc") as bright:
         assert bright.mean_v.values[-1, 0] < cont.mean_v.values[-1, 0] - 1e-6
+
+
+# -- the corner guard switched on at the branch (issue 38) ----------------------------------
+GUARD = ["gel.params.corner_guard=0.005"]
+
+
+def test_a_branch_may_switch_on_the_corner_guard_which_changes_no_bit_where_no_corner_folds(
+        dark_state, tmp_path):
+    name, scene = _as_run(GUARD, 3.0)
+    out = tmp_path / "guarded.nc"
+    branch_checkpoint(dark_state, name, scene, 2, out)
+    run_scene(SCENE, seed=2, overrides=GUARD, out=out, t_end=3.0, resume=True)
+    run_scene(SCENE, seed=2, out=tmp_path / "dark3.nc", t_end=3.0)
+    attrs = _same_record(out, tmp_path / "dark3.nc")       # no corner near a fold here
+    assert attrs["branched_from"] == (f"{dark_state.resolve()} at t = 1.5, "
+                                      "corner guard on from t = 1.5")
+
+
+def test_the_guard_is_the_only_change_to_the_gel_a_branch_allows():
+    base = {"gel": {"shape": [9, 9, 9], "params": {"chi0": 0.34}}, "run": {"dt": 0.1}}
+    ok = {"scene": "a", "values": base, "seed": 1}
+
+    def target(gel):
+        return {"scene": "a", "values": dict(base, gel=gel), "seed": 1}
+
+    on = {"shape": [9, 9, 9], "params": {"chi0": 0.34, "corner_guard": 0.005}}
+    assert branch_problems(ok, target(on), 5.0) == []
+    assert branch_problems(ok, target(dict(on, params=dict(on["params"], corner_guard_below=0.2))),
+                           5.0) == []
+    for gel in ({"shape": [8, 8, 8], "params": on["params"]},            # another gel too
+                {"shape": [9, 9, 9], "params": {"chi0": 0.30, "corner_guard": 0.005}},
+                {"shape": [9, 9, 9], "params": {"chi0": 0.34, "corner_guard": 0.0}}):
+        assert branch_problems(ok, target(gel), 5.0) == ["[gel] differs"]
+    guarded = {"scene": "a", "values": dict(base, gel=on), "seed": 1}    # already on
+    assert branch_problems(guarded, target(dict(on, params=dict(on["params"],
+                                                                corner_guard=0.01))),
+                           5.0) == ["[gel] differs"]
+
+
+def test_a_seed_that_failed_branches_from_its_last_checkpoint(dark_state, tmp_path):
+    from experiments.ensembles.branch import branch_replicas
+    source = tmp_path / "failed"
+    source.mkdir()
+    stem = f"{SCENE}-seed0002.nc"
+    manifest = {"seeds": {"2": {"state": "failed", "file": stem, "check": "inverted_element"},
+                          "3": {"state": "failed", "file": f"{SCENE}-seed0003.nc"}}}
+    (source / "manifest.json").write_text(json.dumps(manifest))
+    (source / (stem + ".checkpoint")).write_bytes(dark_state.read_bytes())
+    name, scene = _as_run(GUARD, 3.0)
+    out = tmp_path / "on"
+    out.mkdir()
+    branched = branch_replicas(source, out, name, scene, [2], {})
+    assert list(branched) == [2] and branched[2]["state"] == stem + ".checkpoint"
+    assert checkpoint_path(out / stem).exists()
+    with pytest.raises(ParameterError) as err:      # failed before any checkpoint: nothing
+        branch_replicas(source, out, name, scene, [3], {})
+    assert "or failed after a checkpoint (seed 3 is failed" in str(err.value)

@@ -8,6 +8,10 @@ seed, except a ``[light]`` switched on no earlier).  The replica then runs as on
 from a checkpoint; a rerun of the folder, with or without ``--branch-from``, resumes it
 the same way.  A seed that already ran or started in the new folder is left alone.
 
+A seed that failed in ``DIR`` (a check stopped it) branches from its last checkpoint, the
+state before the failure; with a corner guard switched on (:mod:`experiments.runs.branch`)
+this is how a replica stopped by a folding corner goes on.
+
 Every seed is checked for a usable state in ``DIR`` before any branch is written.  The
 manifest records the source folder (``branched_from``) and each branched seed's entry the
 file, state and time it branched from (``branched_from``).
@@ -22,17 +26,23 @@ from gel_errors import ParameterError
 
 
 def _source_state(source_dir: Path, source_manifest: dict, seed: int) -> tuple[Path, dict]:
+    from chemotaxis.output.checkpoint import checkpoint_path
     entry = seed_entry(source_manifest, seed)
     if entry is not None and entry.get("state") == "done" and entry.get("final_state"):
         path = source_dir / entry["final_state"]
         if path.is_file():
             return path, entry
+    if entry is not None and entry.get("state") == "failed" and entry.get("file"):
+        path = checkpoint_path(source_dir / entry["file"])
+        if path.is_file():
+            return path, entry
     raise ParameterError(
         "--branch-from", str(source_dir),
-        f"an ensemble folder whose replica of seed {seed} is done and kept its final state "
-        f"(seed {seed} is " + ("not in it" if entry is None else
-                               f"{entry.get('state')}, final state "
-                               f"{entry.get('final_state') or 'not kept'}") + ")")
+        f"an ensemble folder whose replica of seed {seed} is done and kept its final state, "
+        f"or failed after a checkpoint (seed {seed} is "
+        + ("not in it" if entry is None else
+           f"{entry.get('state')}, final state {entry.get('final_state') or 'not kept'}")
+        + ")")
 
 
 def branch_replicas(source_dir, out_dir, name: str, scene: dict, seeds, manifest: dict) -> dict:

@@ -11,6 +11,15 @@ it: the same seed and the same scene as run (every key, every override), except 
 Any other difference is refused, naming it.  With no difference at all the branch is a
 copy of A that runs on in another file.
 
+One more difference is allowed, and it is not a bit-for-bit one: B may switch on the
+corner guard (``[gel.params] corner_guard > 0``, docs/model.md "Corner guard") that A ran
+without, with A's ``[gel]`` otherwise the same.  The guard acts only on a corner whose
+Jacobian is below its threshold, so B repeats A up to ``t_b`` unless a corner of A went
+below it before ``t_b``.  A's records do not say whether one did, so the branch is a
+model change at ``t_b``: the run's ``branched_from`` names it ("corner guard on from
+t = t_b").  It is what lets a replica stopped by a folding corner go on from its last
+checkpoint (issue 38; :func:`experiments.ensembles.branch.branch_replicas`).
+
 Issue 29, item 6 lights a gel of a turning square from 6000 T0: branched from the dark
 ensemble at 6000 T0, each lit replica of 10^4 T0 runs 4000 T0 instead of 10^4.
 
@@ -37,6 +46,23 @@ LABELS = ("title", "description")
 TOLERANCE = 1e-9
 """Times closer than this (T0) are the same time."""
 
+GUARD_KEYS = ("corner_guard", "corner_guard_below")
+"""The ``[gel.params]`` keys of the corner guard, which a branch may switch on."""
+
+
+def guard_switched_on(old: dict | None, new: dict | None) -> bool:
+    """Whether the ``[gel]`` table ``new`` is ``old`` with the corner guard switched on:
+    ``old`` has no guard (or ``corner_guard = 0``), ``new`` has ``corner_guard > 0``, and
+    every other key is the same."""
+    old, new = dict(old or {}), dict(new or {})
+    old_p, new_p = dict(old.pop("params", {}) or {}), dict(new.pop("params", {}) or {})
+    if old != new or old_p.get("corner_guard", 0.0) != 0.0:
+        return False
+    strip = lambda p: {k: v for k, v in p.items() if k not in GUARD_KEYS}  # noqa: E731
+    guard = new_p.get("corner_guard", 0.0)
+    return (strip(old_p) == strip(new_p) and isinstance(guard, (int, float))
+            and not isinstance(guard, bool) and guard > 0.0)
+
 
 def branch_problems(source: dict, target: dict, t_branch: float) -> list[str]:
     """Why a run of identity ``target`` cannot start from a state at ``t_branch`` of the
@@ -48,6 +74,8 @@ def branch_problems(source: dict, target: dict, t_branch: float) -> list[str]:
     old, new = source.get("values", {}), target.get("values", {})
     for key in sorted(set(old) | set(new)):
         if old.get(key) == new.get(key) or key in LABELS:
+            continue
+        if key == "gel" and guard_switched_on(old.get(key), new.get(key)):
             continue
         if key not in BRANCHABLE:
             problems.append(f"[{key}] differs")
@@ -87,9 +115,17 @@ def branch_checkpoint(source, name: str, scene: dict, seed: int, out) -> Path:
         raise ParameterError("--t-end", t_end, f"a time >= {world.time:g}, the time of the "
                              f"state it branches from ({source})")
     lit, _ = build_world(scene, seed)
+    guarded = stored is not None and guard_switched_on(stored["values"].get("gel"),
+                                                       target["values"].get("gel"))
     for gel, like in zip(world.gels, lit.gels):
         gel.chemistry.set_light(like.chemistry.light)
+        if guarded:
+            gel.params = gel.params.replace(
+                **{k: getattr(like.params, k) for k in GUARD_KEYS})
+    world.invalidate_state()
     where = f"{Path(source).resolve()} at t = {world.time:g}"
+    if guarded:
+        where += f", corner guard on from t = {world.time:g}"
     branched = dict(meta, identity=target, run=dict(scene.get("run", {})),
                     branched_from=where)
     return save_checkpoint(checkpoint_path(out), world, recorder, branched)
