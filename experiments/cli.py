@@ -332,9 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "last checkpoint up to N times before marking it failed (default 3)")
     ens.add_argument("--branch-from", default=None, metavar="DIR",
                      help="start each new replica from the same seed's final state in the "
-                          "ensemble folder DIR, when it repeats that run bit for bit up to "
-                          "there (the same scene and seed but a [light] whose t_on is no "
-                          "earlier)")
+                          "ensemble folder DIR (or, for a seed that failed there, its last "
+                          "checkpoint), when it repeats that run bit for bit up to there (the "
+                          "same scene and seed but a [light] whose t_on is no earlier), or "
+                          "switches the corner guard on from there")
     ens.add_argument("--quiet", action="store_true", help="no progress line")
     ens.set_defaults(func=_cmd_ensemble)
     scr = sub.add_parser("screen", help="run every point of a screen file as a resumable "
