@@ -121,8 +121,7 @@ def branch_checkpoint(source, name: str, scene: dict, seed: int, out) -> Path:
         gel.chemistry.set_light(like.chemistry.light)
         if guarded:
             gel.params = gel.params.replace(
-                **{k: getattr(like.params, k) for k in GUARD_KEYS})
-    world.invalidate_state()
+                **{k: getattr(like.params, k) for k in GUARD_KEYS})  # the next step re-reads
     where = f"{Path(source).resolve()} at t = {world.time:g}"
     if guarded:
         where += f", corner guard on from t = {world.time:g}"
