@@ -57,8 +57,8 @@ class GelParams:
     chi0, chi1 : chi(phi, T) = chi0(T) + chi1 phi.
     lambda0 : mobility scale Lambda0 of eq. R 15, > 0.
     temperature, delta_h, delta_s : optional; when given, chi0 is computed from them.
-    corner_guard, corner_guard_below : the corner guard's stiffness (0: off, the default)
-        and the corner Jacobian below which it acts (docs/model.md, "Corner guard").
+    corner_guard : the corner guard's stiffness, 0 (off) by default (docs/model.md, "Corner guard").
+    corner_guard_below : the corner Jacobian below which the corner guard acts.
     """
 
     phi0: float = key(0.139, unit="1", kind=real, test=between(0.0, 1.0, open_low=True,
