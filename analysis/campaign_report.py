@@ -29,9 +29,10 @@ clusters against time (consecutive windows of 1000 T0) with the largest cluster 
 number of clusters averaged over seeds (min-max); every ring's verdict; the pinwheels per
 replica as a histogram; the settled count against ``need``; the times to the first pair, to
 clusters of two or three and to one cluster (:mod:`analysis.cluster_milestones`); the
-pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`); whether waves run along each
-cluster in a line, from the gels' firing order (:mod:`analysis.chain_waves`); with a folder of figures,
-every seed's clusters against time as ``<figures>/<folder>_clusters.png``.
+pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
+whether waves run along each cluster in a line, from the gels' firing order
+(:mod:`analysis.chain_waves`); with a folder of figures, every seed's clusters against time
+as ``<figures>/<folder>_clusters.png``.
 
 :func:`pair_report` sets two ensembles side by side: of different scenes (a wall scene
 against the open box: counts with Wilson intervals, Fisher's exact test per class, the
@@ -51,8 +52,8 @@ from pathlib import Path
 from analysis.assembly import AssemblyRule, cycle_clusters
 from analysis.campaign import (SETTLE_LAG, SETTLED_NEEDED, TIMELINE_FIRST, TIMELINE_STEP,
                                class_timeline, compare_ensembles, comparison_text, contrast_text,
-                               extension_text, failures_note, plot_class_timeline, seed_results, seed_table,
-                               summary_text, timeline_text)
+                               extension_text, failures_note, plot_class_timeline, seed_results,
+                               seed_table, summary_text, timeline_text)
 from analysis.extensions import load_extended, same_scene
 from gel_errors import ParameterError
 
@@ -119,10 +120,10 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     pair, to clusters of two or three and to one cluster
     (:mod:`analysis.cluster_milestones`), when any replica ends with a ring of four the
     pinwheels' senses and whether neighbouring pinwheels turn like gears
-    (:mod:`analysis.pinwheel_gears`), and the waves along every
-cluster in a line (:func:`analysis.chain_waves.chain_waves_text`); with a folder of
-    ``figures``, the figure of every seed's clusters against time,
-    ``<figures>/<folder>_clusters.png`` (:func:`analysis.many_gel_figures.plot_cluster_timeline`)."""
+    (:mod:`analysis.pinwheel_gears`), and the waves along every cluster in a line
+    (:func:`analysis.chain_waves.chain_waves_text`); with a folder of ``figures``, the
+    figure of every seed's clusters against time, ``<figures>/<folder>_clusters.png``
+    (:func:`analysis.many_gel_figures.plot_cluster_timeline`)."""
     from analysis.chain_waves import chain_waves_text
     from analysis.cluster_milestones import milestones, milestones_markdown
     from analysis.many_gels import campaign_text, classify_clusters

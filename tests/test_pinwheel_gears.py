@@ -22,7 +22,8 @@ def _replica(label, rings, bonds, counted=None):
 
 
 # a 4 x 4 block, gel = 4 row + column: rings A (0-1-5-4) and B (1-2-6-5) share the edge 1-5;
-# C (8-9-13-12) sits below A, bonded to it by 4-8 (5-9 would bond it to B too); D (10-11-15-14) touches none
+# C (8-9-13-12) sits below A, bonded to it by 4-8 (5-9 would bond it to B too);
+# D (10-11-15-14) touches none
 A, B = _ring((0, 1, 5, 4), "ccw"), _ring((1, 2, 6, 5), "cw")
 C, D = _ring((8, 9, 13, 12), "ccw"), _ring((10, 11, 15, 14), "cw")
 
