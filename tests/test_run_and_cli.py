@@ -49,6 +49,7 @@ ROOT_LAYOUT = {"centroid": ("time", "gel", "axis"), "orientation": ("time", "gel
                "mean_u": ("time", "gel"), "mean_v": ("time", "gel"),
                "mean_phi": ("time", "gel"), "min_phi": ("time", "gel"),
                "max_phi": ("time", "gel"), "volume": ("time", "gel"),
+               "min_corner_jacobian": ("time", "gel"),
                "amount_u_in_gels": ("time",), "amount_u_in_solution": ("time",),
                "reaction_u_in_gels": ("time",), "reaction_u_in_solution": ("time",),
                "u_lost_at_walls": ("time",), "budget_residual": ("time",),
@@ -83,6 +84,14 @@ def test_world_output_has_the_documented_layout(tmp_path, scene):
     for attr in ATTRIBUTES:
         assert attr in back.attrs, attr
     assert abs(back.budget_max_step_residual.values[-1]) < 1e-13
+    # the smallest corner Jacobian at the last record is the final nodes' (the last snapshot)
+    from gels.reference import min_corner_jacobian
+    nodes = snaps.node_positions.values[-1].astype(float)
+    corners = snaps.element_nodes.values
+    for g in range(back.sizes["gel"]):
+        expected = min_corner_jacobian(nodes[g], corners[g]).min()
+        assert back.min_corner_jacobian.values[-1, g] == pytest.approx(expected, rel=1e-5)
+    assert back.min_corner_jacobian.attrs["units_model"] == "L0^3"
     world = scene == "gel-in-solution"
     assert ("snapshot_u_floor" in back) == ("solution_u" in snaps) == ("grid_shape" in back.attrs) \
         == world

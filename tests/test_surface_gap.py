@@ -77,7 +77,7 @@ def test_a_recorder_from_an_older_checkpoint_pads_its_earlier_gaps_with_nan():
     state["world"] = state.pop("model")
     for key in ("_surfaces", "gap_rows", "frames"):
         del state[key]
-    for key in ("min_phi", "max_phi", "amount_u", "amount_v"):
+    for key in ("min_phi", "max_phi", "amount_u", "amount_v", "min_corner_jacobian"):
         del state["rows"][key]
     state["snapshots"] = [{"time": s["time"], "positions": s["positions"],
                            "solution": s["solution"],
@@ -94,4 +94,6 @@ def test_a_recorder_from_an_older_checkpoint_pads_its_earlier_gaps_with_nan():
     gap = ds["surface_gap"].values
     assert np.isnan(gap[0]).all() and np.isfinite(gap[1, 0, 1])
     assert np.isnan(ds.min_phi.values[0]).all() and np.isfinite(ds.min_phi.values[1]).all()
+    jac = ds.min_corner_jacobian.values
+    assert np.isnan(jac[0]).all() and (jac[1] > 0).all()
     assert groups["snapshots"].element_u.shape[:2] == (2, len(world.gels))

@@ -6,7 +6,9 @@
 carry no u)).  Per record it keeps, for every gel:
 
 * ``centroid(time, gel, axis)``, ``orientation(time, gel)`` (in-plane angle of the gel
-  body, unwrapped, radians), ``mean_phi``, ``min_phi``, ``max_phi`` and ``volume``;
+  body, unwrapped, radians), ``mean_phi``, ``min_phi``, ``max_phi``, ``volume`` and
+  ``min_corner_jacobian`` (the smallest corner Jacobian of the gel's elements, L0^3: how
+  near an element is to folding, and whether the corner guard could have acted);
 * whatever the chemistry's ``record`` reports (BZ: ``mean_u``, ``mean_v``,
   ``amount_u``, ``amount_v``; SP: ``mean_c``; thermal: ``temperature``, the tip
   heights, ...);
@@ -50,6 +52,7 @@ SERIES = {"orientation": ("rad", "in-plane rotation of the gel body"),
           "min_phi": (None, "smallest polymer volume fraction of an element"),
           "max_phi": (None, "largest polymer volume fraction of an element"),
           "volume": ("L0^3", "gel volume"),
+          "min_corner_jacobian": ("L0^3", "smallest corner Jacobian of an element"),
           "mean_u": (None, "mean activator concentration u in the gel"),
           "mean_v": (None, "mean catalyst oxidation v in the gel"),
           "amount_u": ("L0^3", "amount of u in the gel"),
@@ -88,7 +91,7 @@ class RunRecorder:
         self.frames = FrameRecorder(model, frame_every) if frame_every else None
         self.reference = [g.node_positions.copy() for g in model.gels]
         self.rows = {k: [] for k in ("time", "centroid", "orientation", "mean_phi", "min_phi",
-                                     "max_phi", "volume")}
+                                     "max_phi", "volume", "min_corner_jacobian")}
         self.budget_rows = {k: [] for k in BUDGET} if model.budget is not None else None
         self.gap_rows = []
         self.snapshots = []
@@ -100,7 +103,7 @@ class RunRecorder:
     def __call__(self, model):
         self.rows["time"].append(model.time)
         per_gel = {k: [] for k in ("centroid", "orientation", "mean_phi", "min_phi", "max_phi",
-                                   "volume")}
+                                   "volume", "min_corner_jacobian")}
         for gi, g in enumerate(model.gels):
             per_gel["centroid"].append(g.centroid)
             per_gel["orientation"].append(self._unwrapped_angle(gi, g))
@@ -108,6 +111,7 @@ class RunRecorder:
             per_gel["min_phi"].append(float(g.element_phi.min()))
             per_gel["max_phi"].append(float(g.element_phi.max()))
             per_gel["volume"].append(g.volume)
+            per_gel["min_corner_jacobian"].append(float(g.element_min_jacobian.min()))
             for key, value in g.chemistry.record(g).items():
                 per_gel.setdefault(key, []).append(value)
         for key, values in per_gel.items():
