@@ -198,51 +198,29 @@ def corner_guard_element(d, i, kappa, j_min, out):
 
     Equation: docs/model.md, "Corner guard".
     """
+    e = np.empty((3, 3))      # the corner's edges e_x, e_y, e_z
+    g = np.empty((3, 3))      # dJ/de of each edge
+    ends = np.empty((3, 2), dtype=np.int64)
     for l in range(8):
         for a in range(3):
             out[l, a] = 0.0
     for l in range(8):
-        a0 = l & 6
-        b0 = l & 5
-        c0 = l & 3
-        exx = d[a0 | 1, 0, i] - d[a0, 0, i]
-        exy = d[a0 | 1, 1, i] - d[a0, 1, i]
-        exz = d[a0 | 1, 2, i] - d[a0, 2, i]
-        eyx = d[b0 | 2, 0, i] - d[b0, 0, i]
-        eyy = d[b0 | 2, 1, i] - d[b0, 1, i]
-        eyz = d[b0 | 2, 2, i] - d[b0, 2, i]
-        ezx = d[c0 | 4, 0, i] - d[c0, 0, i]
-        ezy = d[c0 | 4, 1, i] - d[c0, 1, i]
-        ezz = d[c0 | 4, 2, i] - d[c0, 2, i]
-        # the three cross products: dJ/de_x, dJ/de_y, dJ/de_z
-        gxx = eyy * ezz - eyz * ezy
-        gxy = eyz * ezx - eyx * ezz
-        gxz = eyx * ezy - eyy * ezx
-        gyx = ezy * exz - ezz * exy
-        gyy = ezz * exx - ezx * exz
-        gyz = ezx * exy - ezy * exx
-        gzx = exy * eyz - exz * eyy
-        gzy = exz * eyx - exx * eyz
-        gzz = exx * eyy - exy * eyx
-        jac = exx * gxx + exy * gxy + exz * gxz
+        for k in range(3):    # edge k runs from the corner with bit k clear to the one set
+            lo = l & (7 ^ (1 << k))
+            ends[k, 0] = lo | (1 << k)
+            ends[k, 1] = lo
+            for a in range(3):
+                e[k, a] = d[lo | (1 << k), a, i] - d[lo, a, i]
+        for k in range(3):
+            p, q = (k + 1) % 3, (k + 2) % 3
+            g[k, 0] = e[p, 1] * e[q, 2] - e[p, 2] * e[q, 1]
+            g[k, 1] = e[p, 2] * e[q, 0] - e[p, 0] * e[q, 2]
+            g[k, 2] = e[p, 0] * e[q, 1] - e[p, 1] * e[q, 0]
+        jac = e[0, 0] * g[0, 0] + e[0, 1] * g[0, 1] + e[0, 2] * g[0, 2]
         if not jac < j_min:
             continue
         c = kappa * (j_min - jac)
-        out[a0 | 1, 0] += c * gxx
-        out[a0 | 1, 1] += c * gxy
-        out[a0 | 1, 2] += c * gxz
-        out[a0, 0] -= c * gxx
-        out[a0, 1] -= c * gxy
-        out[a0, 2] -= c * gxz
-        out[b0 | 2, 0] += c * gyx
-        out[b0 | 2, 1] += c * gyy
-        out[b0 | 2, 2] += c * gyz
-        out[b0, 0] -= c * gyx
-        out[b0, 1] -= c * gyy
-        out[b0, 2] -= c * gyz
-        out[c0 | 4, 0] += c * gzx
-        out[c0 | 4, 1] += c * gzy
-        out[c0 | 4, 2] += c * gzz
-        out[c0, 0] -= c * gzx
-        out[c0, 1] -= c * gzy
-        out[c0, 2] -= c * gzz
+        for k in range(3):
+            for a in range(3):
+                out[ends[k, 0], a] += c * g[k, a]
+                out[ends[k, 1], a] -= c * g[k, a]

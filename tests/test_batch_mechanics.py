@@ -18,8 +18,8 @@ PARAMS = GelParams()
 STRETCH = equilibrium_stretch(PARAMS)
 
 
-def _gel(shape, x, seed, noise=0.08):
-    gel = Gel(box_mesh(shape), PARAMS, BZChemistry(noise=0.05, seed=seed), stretch=STRETCH)
+def _gel(shape, x, seed, noise=0.08, params=PARAMS):
+    gel = Gel(box_mesh(shape), params, BZChemistry(noise=0.05, seed=seed), stretch=STRETCH)
     rng = np.random.default_rng(seed)
     pos = gel.node_positions + noise * rng.standard_normal(gel.node_positions.shape)
     pos[:, 0] += x

@@ -8,10 +8,9 @@ import pytest
 
 from chemotaxis.batch.mechanics import FORCES, FULL, PRESSURE
 from gels import Gel, GelParams, box_mesh, reference
-from gels.bz import BZChemistry
 from gels.equilibrium import equilibrium_stretch
 from gel_errors import ParameterError
-from tests.test_batch_mechanics import _run_pass
+from tests.test_batch_mechanics import _gel, _run_pass
 
 KAPPA, J_MIN = 0.005, 0.3
 GUARDED = GelParams(corner_guard=KAPPA, corner_guard_below=1.0)   # high: many corners act
@@ -19,14 +18,9 @@ STRETCH = equilibrium_stretch(GelParams())
 
 
 def _folded_gel(shape, x, seed, params=GUARDED, noise=0.3):
-    gel = Gel(box_mesh(shape), params, BZChemistry(noise=0.05, seed=seed), stretch=STRETCH)
-    rng = np.random.default_rng(seed)
-    pos = gel.node_positions + noise * rng.standard_normal(gel.node_positions.shape)
-    pos[:, 0] += x
-    pos[gel.mesh.bottom_nodes, 2] = 0.0
-    gel.node_positions = np.ascontiguousarray(pos)
-    gel.fix_floor = True
-    return gel
+    """A BZ gel with its nodes shaken by ``noise`` (L0): with the guard's threshold at 1,
+    many of its corners are below it."""
+    return _gel(shape, x, seed, noise=noise, params=params)
 
 
 def test_the_guard_force_is_minus_the_gradient_of_its_energy():
