@@ -28,8 +28,8 @@ distance from the box centre and its body turn, the rings of four and the pinwhe
 clusters against time (consecutive windows of 1000 T0) with the largest cluster and the
 number of clusters averaged over seeds (min-max); every ring's verdict; the pinwheels per
 replica as a histogram; the settled count against ``need``; the times to the first pair, to
-clusters of two or three and to one cluster (:mod:`analysis.cluster_milestones`); the
-pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
+clusters of two or three and to one cluster (:mod:`analysis.cluster_milestones`); where
+clusters part, at which bonds (:mod:`analysis.cluster_partings`); the pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
 whether waves run along each cluster in a line, from the gels' firing order
 (:mod:`analysis.chain_waves`); with a folder of figures, every seed's clusters against time
 as ``<figures>/<folder>_clusters.png``.
@@ -118,7 +118,8 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     over seeds, the rings of four at the end, the pinwheels per replica and the settled
     count (the same cluster partition at the end and ``lag`` before), the times to the first
     pair, to clusters of two or three and to one cluster
-    (:mod:`analysis.cluster_milestones`), when any replica ends with a ring of four the
+    (:mod:`analysis.cluster_milestones`), where clusters part and at which bonds
+    (:mod:`analysis.cluster_partings`), when any replica ends with a ring of four the
     pinwheels' senses and whether neighbouring pinwheels turn like gears
     (:mod:`analysis.pinwheel_gears`), and the waves along every cluster in a line
     (:func:`analysis.chain_waves.chain_waves_text`); with a folder of ``figures``, the
@@ -139,6 +140,10 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
               f"{rule.contact_gap:g} L0):", "",
               milestones_markdown(milestones(ds, r, rule.contact_gap)
                                   for (_, ds), r in zip(replicas, results))]
+    from analysis.cluster_partings import partings, partings_text
+    parts += ["", partings_text([p for (_, ds), r in zip(replicas, results)
+                                 for p in partings(r, ds)],
+                                n_gels=sizes[0] if len(sizes) == 1 else None)]
     if any(r.rings for r in results):
         from analysis.pinwheel_gears import gears_text
         parts += ["", gears_text(results)]

@@ -4,30 +4,11 @@ jumps to fours, a row with a gel left alone."""
 
 import math
 
-import numpy as np
 import pytest
 
 from analysis.cluster_milestones import milestones, milestones_markdown
 from analysis.many_gels import classify_clusters
-from analysis.synthetic import breathing_gels
-
-SIDE = 10.9                                   # centre to centre of gathered gels
-START = 17.0 + 18.0 * np.arange(8)            # 18 L0 apart
-
-
-def _row(groups_per_block, block=1000.0, dt=2.0):
-    """Eight gels in a row; in block k (from k * block T0 on) the gels are gathered in the
-    groups ``groups_per_block[k]`` (a list of gel lists), each about its gels' mean start."""
-    t = np.arange(0.0, block * len(groups_per_block) + 0.5 * dt, dt)
-    x = np.empty((t.size, 8))
-    for k, groups in enumerate(groups_per_block):
-        rows = t >= k * block if k else np.ones(t.size, dtype=bool)
-        for gels in groups:
-            gels = np.asarray(gels)
-            offsets = (np.arange(gels.size) - 0.5 * (gels.size - 1)) * SIDE
-            x[np.ix_(rows, gels)] = START[gels].mean() + offsets if gels.size > 1 else START[gels]
-    xy = np.stack([x, np.full_like(x, 17.0)], axis=-1)
-    return breathing_gels(t, xy, box=(160.0, 34.0))
+from analysis.synthetic import grouped_row
 
 
 ALONE = [[g] for g in range(8)]
@@ -41,7 +22,7 @@ def _stages(ds, label="row"):
 
 
 def test_pairs_then_fours_then_one_row_pass_every_stage_at_its_window():
-    ds = _row([ALONE, PAIRS, FOURS, EIGHT])
+    ds = grouped_row([ALONE, PAIRS, FOURS, EIGHT])
     m = _stages(ds)
     # the pairs are gathered from t = 1000: the first record after it touches
     assert m.first_touch == pytest.approx(1000.0)
@@ -51,12 +32,12 @@ def test_pairs_then_fours_then_one_row_pass_every_stage_at_its_window():
 
 
 def test_a_row_that_gathers_and_parts_again_holds_one_cluster_in_some_windows_only():
-    m = _stages(_row([ALONE, EIGHT, FOURS, EIGHT, FOURS]))
+    m = _stages(grouped_row([ALONE, EIGHT, FOURS, EIGHT, FOURS]))
     assert m.one_cluster == 2000.0 and not m.kept and m.held == (2, 4)
 
 
 def test_a_row_that_jumps_to_fours_has_no_stage_of_two_or_three():
-    m = _stages(_row([ALONE, ALONE, FOURS, FOURS]))
+    m = _stages(grouped_row([ALONE, ALONE, FOURS, FOURS]))
     assert m.first_pair == 3000.0 and m.all_in_clusters == 3000.0
     assert math.isnan(m.small_clusters) and math.isnan(m.one_cluster) and not m.kept
 
@@ -64,18 +45,18 @@ def test_a_row_that_jumps_to_fours_has_no_stage_of_two_or_three():
 def test_a_gel_left_alone_keeps_the_row_from_all_in_clusters_and_one_cluster():
     few = [[0, 1], [2, 3]] + [[g] for g in range(4, 8)]      # two pairs: half the gels
     one_short = [list(range(7)), [7]]
-    m = _stages(_row([ALONE, few, one_short, one_short]))
+    m = _stages(grouped_row([ALONE, few, one_short, one_short]))
     assert m.first_pair == 2000.0 and m.small_clusters == 2000.0
     assert math.isnan(m.all_in_clusters) and math.isnan(m.one_cluster)
     # a single pair is less than half the gels: not the stage of small clusters
-    lone_pair = _stages(_row([ALONE, [[0, 1]] + [[g] for g in range(2, 8)]]))
+    lone_pair = _stages(grouped_row([ALONE, [[0, 1]] + [[g] for g in range(2, 8)]]))
     assert lone_pair.first_pair == 2000.0 and math.isnan(lone_pair.small_clusters)
 
 
 def test_a_row_that_never_touches_has_no_stage_and_prints_dashes():
-    m = _stages(_row([ALONE, ALONE]), label="seed 9")
+    m = _stages(grouped_row([ALONE, ALONE]), label="seed 9")
     assert all(math.isnan(x) for x in (m.first_touch, m.first_pair, m.one_cluster))
-    text = milestones_markdown([m, _stages(_row([ALONE, PAIRS, FOURS, EIGHT]), "seed 1")])
+    text = milestones_markdown([m, _stages(grouped_row([ALONE, PAIRS, FOURS, EIGHT]), "seed 1")])
     lines = text.splitlines()
     assert lines[2] == "| seed 9 | - | - | - | - | - | False | - |"
     assert lines[-2] == "| median (min-max) | 1000 (1000-1000) | 2000 (2000-2000) | " \

@@ -11,7 +11,8 @@ The broad phase compares gel bounding boxes grown by the cutoff; the narrow phas
 (:func:`points_against_surface`) keeps the points of A inside B's grown box and the
 triangles of B whose grown box meets the points' box, bins those triangles into a
 uniform cell grid (every cell their grown box touches; cell size half of ``r_c`` + the
-largest triangle extent) and tests each point against the triangles of its own cell whose
+largest triangle extent; :mod:`chemotaxis.contact.cell_grid`, shared with the neighbour
+list's build) and tests each point against the triangles of its own cell whose
 grown box holds it and whose own box is nearer than the closest triangle found so far
 by more than the round-off of a computed distance (:data:`PRUNE_TOLERANCE`; measured on the
 gathered 8^3 square: a call 145 -> 124 us, the same trajectory bits; tested against
@@ -29,12 +30,12 @@ import math
 import numpy as np
 from numba import njit
 
+from chemotaxis.contact.cell_grid import (CELL_FACTOR, bin_triangles, cell_of,
+                                          points_near_box, triangles_near_points)
 from chemotaxis.contact.geometry import (bounding_box, box_distance_squared,
                                          closest_point_triangle, gel_boxes, near_gel_pairs,
                                          triangle_boxes)
 
-#: Cell size of the narrow-phase grid in units of (cutoff + largest triangle extent).
-CELL_FACTOR = 0.5
 #: a triangle is measured unless its box is farther from the point than the best distance
 #: so far plus ``PRUNE_TOLERANCE * (1 + abs(px) + abs(py) + abs(pz))``: a computed
 #: point-triangle distance is within about ``10 eps abs(p)`` of the exact one (the closest
@@ -136,102 +137,15 @@ def points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutof
     n_pts = points.shape[0]
     if n_tri == 0 or n_pts == 0:
         return
-    inf = np.inf
-    blo = np.empty(3)
-    bhi = np.empty(3)
-    for ax in range(3):
-        blo[ax] = box_b[ax] - cutoff
-        bhi[ax] = box_b[3 + ax] + cutoff
-    # points of A inside that box, and their own box
-    cand = np.empty(n_pts, dtype=np.int64)
-    nc = 0
-    plo = np.full(3, inf)
-    phi = np.full(3, -inf)
-    for i in range(n_pts):
-        n = points[i]
-        x = pos_a[n, 0]
-        y = pos_a[n, 1]
-        z = pos_a[n, 2]
-        if blo[0] <= x <= bhi[0] and blo[1] <= y <= bhi[1] and blo[2] <= z <= bhi[2]:
-            cand[nc] = n
-            nc += 1
-            if x < plo[0]:
-                plo[0] = x
-            if x > phi[0]:
-                phi[0] = x
-            if y < plo[1]:
-                plo[1] = y
-            if y > phi[1]:
-                phi[1] = y
-            if z < plo[2]:
-                plo[2] = z
-            if z > phi[2]:
-                phi[2] = z
+    # points of A inside B's grown box, B's triangles near them, binned into cells
+    cand, nc, plo, phi = points_near_box(pos_a, points, box_b, cutoff)
     if nc == 0:
         return
-    # triangles of B whose grown box meets the points' box
-    tsel = np.empty(n_tri, dtype=np.int64)
-    tlo = np.empty((n_tri, 3))
-    thi = np.empty((n_tri, 3))
-    nts = 0
-    extent = 0.0
-    for t in range(n_tri):
-        keep = True
-        for ax in range(3):
-            if (tri_box_b[t, 3 + ax] + cutoff < plo[ax]
-                    or tri_box_b[t, ax] - cutoff > phi[ax]):
-                keep = False
-                break
-        if keep:
-            tsel[nts] = t
-            for ax in range(3):
-                tlo[nts, ax] = tri_box_b[t, ax] - cutoff
-                thi[nts, ax] = tri_box_b[t, 3 + ax] + cutoff
-                e = tri_box_b[t, 3 + ax] - tri_box_b[t, ax]
-                if e > extent:
-                    extent = e
-            nts += 1
+    tsel, nts, extent = triangles_near_points(tri_box_b, cutoff, plo, phi)
     if nts == 0:
         return
-    # uniform cell grid over the points' box
-    h = CELL_FACTOR * (cutoff + extent)
-    if not h > 0.0:
-        h = 1.0
-    dims = np.empty(3, dtype=np.int64)
-    while True:
-        total = 1
-        for ax in range(3):
-            dims[ax] = int((phi[ax] - plo[ax]) / h) + 1
-            total *= dims[ax]
-        if total <= 8 * (nc + nts) + 8:
-            break
-        h *= 1.5
-    n_cells = dims[0] * dims[1] * dims[2]
-    start = np.zeros(n_cells + 1, dtype=np.int64)
-    lohi = np.empty((nts, 6), dtype=np.int64)
-    for r in range(nts):
-        for ax in range(3):
-            lo = int(math.floor((tlo[r, ax] - plo[ax]) / h))
-            hi = int(math.floor((thi[r, ax] - plo[ax]) / h))
-            lo = max(lo, 0)
-            hi = min(hi, dims[ax] - 1)
-            lohi[r, ax] = lo
-            lohi[r, 3 + ax] = hi
-        for i in range(lohi[r, 0], lohi[r, 3] + 1):
-            for j in range(lohi[r, 1], lohi[r, 4] + 1):
-                for k in range(lohi[r, 2], lohi[r, 5] + 1):
-                    start[(i * dims[1] + j) * dims[2] + k + 1] += 1
-    for c in range(n_cells):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    cell_tris = np.empty(start[n_cells], dtype=np.int64)
-    for r in range(nts):  # ascending triangle index within every cell
-        for i in range(lohi[r, 0], lohi[r, 3] + 1):
-            for j in range(lohi[r, 1], lohi[r, 4] + 1):
-                for k in range(lohi[r, 2], lohi[r, 5] + 1):
-                    c = (i * dims[1] + j) * dims[2] + k
-                    cell_tris[fill[c]] = r
-                    fill[c] += 1
+    h, dims, start, cell_tris = bin_triangles(tri_box_b, tsel, nts, cutoff, plo, phi, extent,
+                                              nc)
     # narrow phase: each point against the triangles of its cell
     n_pairs = 0
     energy = 0.0
@@ -241,10 +155,7 @@ def points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutof
         px = pos_a[n, 0]
         py = pos_a[n, 1]
         pz = pos_a[n, 2]
-        ci = min(int((px - plo[0]) / h), dims[0] - 1)
-        cj = min(int((py - plo[1]) / h), dims[1] - 1)
-        ck = min(int((pz - plo[2]) / h), dims[2] - 1)
-        c = (ci * dims[1] + cj) * dims[2] + ck
+        c = cell_of(px, py, pz, plo, h, dims)
         best_s = cutoff
         slack = PRUNE_TOLERANCE * (1.0 + abs(px) + abs(py) + abs(pz))
         bound = best_s + slack
@@ -256,11 +167,11 @@ def points_against_surface(pos_a, points, pos_b, tris_b, box_b, tri_box_b, cutof
         bwb = 0.0
         bwc = 0.0
         for q in range(start[c], start[c + 1]):
-            r = cell_tris[q]
-            if (px < tlo[r, 0] or px > thi[r, 0] or py < tlo[r, 1] or py > thi[r, 1]
-                    or pz < tlo[r, 2] or pz > thi[r, 2]):
+            t = tsel[cell_tris[q]]
+            if (px < tri_box_b[t, 0] - cutoff or px > tri_box_b[t, 3] + cutoff
+                    or py < tri_box_b[t, 1] - cutoff or py > tri_box_b[t, 4] + cutoff
+                    or pz < tri_box_b[t, 2] - cutoff or pz > tri_box_b[t, 5] + cutoff):
                 continue
-            t = tsel[r]
             # a triangle whose box is farther than the best so far cannot win: not measured
             if box_distance_squared(px, py, pz, tri_box_b, t) > bound * bound:
                 continue

@@ -37,15 +37,15 @@ brute force) and :func:`chemotaxis.reference.near_pairs_reference` (all pairs).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
+from chemotaxis.contact.cell_grid import (bin_triangles, cell_of, points_near_box,
+                                          triangles_near_points)
 from chemotaxis.contact.geometry import (bounding_box, box_distance_squared, gel_boxes,
                                          near_gel_pairs, triangle_boxes)
-from chemotaxis.contact.kernels import (CELL_FACTOR, PRUNE_TOLERANCE, contact_with_triangle,
-                                        pair_force, wall_distance)
+from chemotaxis.contact.kernels import (PRUNE_TOLERANCE, contact_with_triangle, pair_force,
+                                        wall_distance)
 
 #: how far (L0) a node may move from where the list was built before it is rebuilt; a
 #: node and a triangle then close by at most twice this (module docstring)
@@ -67,104 +67,27 @@ def _candidates(pos_a, points, shift_a, pos_b, tri_box_b, box_b, radius, tri_shi
     n_pts = points.shape[0]
     if n_tri == 0 or n_pts == 0:
         return point_node, cand_start, cand_tri, n_entries, n_cands
-    inf = np.inf
-    cand = np.empty(n_pts, dtype=np.int64)
-    nc = 0
-    plo = np.full(3, inf)
-    phi = np.full(3, -inf)
-    for i in range(n_pts):
-        n = points[i]
-        inside = True
-        for ax in range(3):
-            x = pos_a[n, ax]
-            if not (box_b[ax] - radius <= x <= box_b[3 + ax] + radius):
-                inside = False
-        if inside:
-            cand[nc] = n
-            nc += 1
-            for ax in range(3):
-                x = pos_a[n, ax]
-                if x < plo[ax]:
-                    plo[ax] = x
-                if x > phi[ax]:
-                    phi[ax] = x
+    cand, nc, plo, phi = points_near_box(pos_a, points, box_b, radius)
     if nc == 0:
         return point_node, cand_start, cand_tri, n_entries, n_cands
-    tsel = np.empty(n_tri, dtype=np.int64)
-    nts = 0
-    extent = 0.0
-    for t in range(n_tri):
-        keep = True
-        for ax in range(3):
-            if tri_box_b[t, 3 + ax] + radius < plo[ax] or tri_box_b[t, ax] - radius > phi[ax]:
-                keep = False
-        if keep:
-            tsel[nts] = t
-            nts += 1
-            for ax in range(3):
-                extent = max(extent, tri_box_b[t, 3 + ax] - tri_box_b[t, ax])
+    tsel, nts, extent = triangles_near_points(tri_box_b, radius, plo, phi)
     if nts == 0:
         return point_node, cand_start, cand_tri, n_entries, n_cands
-    h = CELL_FACTOR * (radius + extent)
-    if not h > 0.0:
-        h = 1.0
-    dims = np.empty(3, dtype=np.int64)
-    while True:
-        total = 1
-        for ax in range(3):
-            dims[ax] = int((phi[ax] - plo[ax]) / h) + 1
-            total *= dims[ax]
-        if total <= 8 * (nc + nts) + 8:
-            break
-        h *= 1.5
-    n_cells = dims[0] * dims[1] * dims[2]
-    start = np.zeros(n_cells + 1, dtype=np.int64)
-    lohi = np.empty((nts, 6), dtype=np.int64)
-    for r in range(nts):
-        t = tsel[r]
-        for ax in range(3):
-            lo = int(math.floor((tri_box_b[t, ax] - radius - plo[ax]) / h))
-            hi = int(math.floor((tri_box_b[t, 3 + ax] + radius - plo[ax]) / h))
-            lohi[r, ax] = max(lo, 0)
-            lohi[r, 3 + ax] = min(hi, dims[ax] - 1)
-        for i in range(lohi[r, 0], lohi[r, 3] + 1):
-            for j in range(lohi[r, 1], lohi[r, 4] + 1):
-                for k in range(lohi[r, 2], lohi[r, 5] + 1):
-                    start[(i * dims[1] + j) * dims[2] + k + 1] += 1
-    for c in range(n_cells):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    cell_tris = np.empty(start[n_cells], dtype=np.int64)
-    for r in range(nts):  # ascending triangle index within every cell
-        for i in range(lohi[r, 0], lohi[r, 3] + 1):
-            for j in range(lohi[r, 1], lohi[r, 4] + 1):
-                for k in range(lohi[r, 2], lohi[r, 5] + 1):
-                    c = (i * dims[1] + j) * dims[2] + k
-                    cell_tris[fill[c]] = tsel[r]
-                    fill[c] += 1
+    h, dims, start, cell_tris = bin_triangles(tri_box_b, tsel, nts, radius, plo, phi, extent,
+                                              nc)
     r2 = radius * radius
     near2 = np.empty(64)  # the squared box distances of one point's candidates
     # points in surface order, each with its candidates by box distance
-    for i in range(n_pts):
-        n = points[i]
-        inside = True
-        for ax in range(3):
-            x = pos_a[n, ax]
-            if not (box_b[ax] - radius <= x <= box_b[3 + ax] + radius):
-                inside = False
-        if not inside:
-            continue
+    for i in range(nc):
+        n = cand[i]
         px = pos_a[n, 0]
         py = pos_a[n, 1]
         pz = pos_a[n, 2]
-        ci = min(int((px - plo[0]) / h), dims[0] - 1)
-        cj = min(int((py - plo[1]) / h), dims[1] - 1)
-        ck = min(int((pz - plo[2]) / h), dims[2] - 1)
-        c = (ci * dims[1] + cj) * dims[2] + ck
+        c = cell_of(px, py, pz, plo, h, dims)
         first = n_cands
         k = 0
         for q in range(start[c], start[c + 1]):
-            t = cell_tris[q]
+            t = tsel[cell_tris[q]]
             d2 = box_distance_squared(px, py, pz, tri_box_b, t)
             if d2 >= r2:
                 continue
