@@ -84,10 +84,18 @@ def rule_clusters(ds) -> str:
 
 def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline: bool = True,
                   figures=None, first: float = TIMELINE_FIRST, step: float = TIMELINE_STEP,
-                  old: bool = True, need: int = SETTLED_NEEDED, extensions=()) -> str:
+                  old: bool = True, need: int = SETTLED_NEEDED, extensions=(),
+                  fills=()) -> str:
+    """The report of one ensemble folder (module docstring), its replicas extended by the
+    folders ``extensions`` (:func:`analysis.extensions.load_extended`), and the seeds it
+    lacks read from the folders ``fills`` (:func:`analysis.stand_ins.fill_replicas`)."""
     replicas, notes = load_extended(folder, extensions)
     failed = failures_note(folder)
     notes = notes + ([failed] if failed else [])
+    if fills:
+        from analysis.stand_ins import fill_replicas
+        replicas, filled = fill_replicas(replicas, folder, fills)
+        notes += filled
     if any(ds.sizes.get("gel") != 4 for _, ds in replicas):
         return many_gel_report(folder, replicas, notes, rule, lag, need, figures)
     results = seed_results(replicas, rule, lag)

@@ -37,13 +37,16 @@ def _campaign(args) -> str:
         raise_usage(args, "give at least one FOLDER, or --compare A B, or --versus A B")
     if pair and args.folders:
         raise_usage(args, "give FOLDERs or a pair (--compare A B, --versus A B), not both")
+    if args.fill_from and pair:
+        raise_usage(args, "--fill-from goes with FOLDERs, not with a pair")
     check_extensions(folders, args.extended_by)
     if pair:
         return pair_report(*pair, rule, args.lag, same_seeds=bool(args.compare),
                            extensions=args.extended_by)
     return "\n\n".join(folder_report(folder, rule, args.lag, not args.no_timeline, args.figures,
                                      args.first, args.step, not args.no_old, args.need,
-                                     args.extended_by) for folder in folders) + "\n"
+                                     args.extended_by, args.fill_from)
+                       for folder in folders) + "\n"
 
 
 def _light(args) -> str:
@@ -117,6 +120,10 @@ def _add_campaign(sub):
                         "the open box)")
     p.add_argument("--extended-by", action="append", default=[], metavar="DIR",
                    help=EXTENDED_HELP)
+    p.add_argument("--fill-from", action="append", default=[], metavar="DIR",
+                   help="a folder of the same scene whose replicas stand in for the seeds a "
+                        "FOLDER lacks (failed or never run), named in a note with the "
+                        "overrides that differ (repeatable)")
     p.add_argument("--need", type=COUNT, default=SETTLED_NEEDED, metavar="N",
                    help=f"settled replicas the campaign needs before it stops (default "
                         f"{SETTLED_NEEDED})")
