@@ -72,7 +72,8 @@ def _cmd_analyze(args) -> int:
 
 def _cmd_movie(args) -> int:
     from analysis.movie import write_movie
-    out, n, frames = write_movie(args.run, args.out, args.fps, force=args.force)
+    out, n, frames = write_movie(args.run, args.out, args.fps, force=args.force,
+                                 records_every=args.from_records)
     print(f"chemotaxis movie: {n} frames ({frames.source}, t = {frames.time[0]:g} to "
           f"{frames.time[-1]:g} T0) written to {out}")
     return 0
@@ -304,6 +305,10 @@ def build_parser() -> argparse.ArgumentParser:
     movie.add_argument("--out", default=None, help="mp4 or gif file (default: beside the run)")
     movie.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
     movie.add_argument("--force", action="store_true", help="replace an existing movie file")
+    movie.add_argument("--from-records", type=float, default=None, metavar="T",
+                       help="draw the frames from the run's records, one every T T0: each gel "
+                            "a square of its volume filled by its mean v (for runs without "
+                            "frames)")
     movie.set_defaults(func=_cmd_movie)
     ens = sub.add_parser("ensemble", help="run seeded replicas of a scene on dask (resumable, "
                          "extensible)")

@@ -1,5 +1,6 @@
 """``chemotaxis movie``: frames recorded with run.frame_every, drawn as a GIF without ffmpeg
-and as an mp4 through the ffmpeg of imageio-ffmpeg when none is on the PATH."""
+and as an mp4 through the ffmpeg of imageio-ffmpeg when none is on the PATH; a movie of a
+run without frames drawn from its records (``--from-records``)."""
 
 import shutil
 import sys
@@ -10,7 +11,7 @@ import xarray as xr
 from PIL import Image
 
 from analysis.movie import movie_frames
-from analysis.synthetic import rotating_assembly
+from analysis.synthetic import rotating_assembly, run_dataset
 from chemotaxis.output import write_dataset
 from experiments.cli import main
 from experiments.runs.run import run_scene
@@ -132,3 +133,48 @@ def test_frame_every_must_be_a_finite_positive_time(value):
              "run": {"frame_every": value}}
     with pytest.raises(ParameterError, match="run.frame_every"):
         build_world(scene)
+
+
+def test_a_movie_from_the_records_draws_each_gel_as_a_square_of_its_volume_filled_by_its_v(
+        tmp_path):
+    t = np.arange(0.0, 31.0, 1.0)                       # records every 1 T0, to t = 30
+    xy = np.zeros((t.size, 2, 2))
+    xy[:, 0] = [20.0, 10.0]
+    xy[:, 1, 0] = 40.0 + 0.1 * t                        # gel 1 slides along x
+    xy[:, 1, 1] = 10.0
+    turn = np.stack([np.full(t.size, np.pi / 4), np.zeros(t.size)], axis=1)
+    v = np.stack([0.1 + 0.001 * t, 0.2 + 0.0 * t], axis=1)
+    ds = run_dataset(t, xy, orientation=turn, mean_v=v, volume=np.array([1000.0, 512.0]))
+    ds.attrs["grid_shape"] = "(60, 20, 10)"
+    path = tmp_path / "records.nc"
+    ds.to_netcdf(path)
+    frames = movie_frames(path, records_every=7.5)
+    assert frames.source == "records" and frames.u is None
+    # the record at or after each of 0, 7.5, 15, 22.5, 30
+    np.testing.assert_allclose(frames.time, [0.0, 8.0, 15.0, 23.0, 30.0])
+    np.testing.assert_allclose(frames.fill[:, 0], 0.1 + 0.001 * frames.time)
+    # gel 0: side 10 turned by pi/4, so its corners lie 5 sqrt(2) from the centre on the axes
+    square = frames.outlines[0][0]
+    np.testing.assert_allclose(square, [[20.0, 10.0 - 50 ** 0.5], [20.0 + 50 ** 0.5, 10.0],
+                                        [20.0, 10.0 + 50 ** 0.5], [20.0 - 50 ** 0.5, 10.0]],
+                               atol=1e-12)
+    # gel 1: side 8, unturned, moved with its centroid; the floor from the grid's shape
+    np.testing.assert_allclose(frames.outlines[-1][1][0], [40.0 + 3.0 - 4.0, 6.0])
+    assert list(frames.x) == [0.0, 60.0] and list(frames.y) == [0.0, 20.0]
+
+
+def test_the_command_writes_a_gif_from_the_records_and_refuses_a_bad_interval(
+        tiny_run, tmp_path, no_ffmpeg, capsys):
+    gif = tmp_path / "records.gif"
+    assert main(["movie", str(tiny_run), "--from-records", "5", "--out", str(gif)]) == 0
+    assert Image.open(gif).n_frames == 5 and "5 frames (records" in capsys.readouterr().out
+    for bad in ("0", "nan", "-1"):
+        assert main(["movie", str(tiny_run), "--from-records", bad, "--out",
+                     str(tmp_path / "bad.gif")]) == 2
+        err = capsys.readouterr().err
+        assert "records_every" in err and "a time > 0" in err
+    bare = tmp_path / "bare.nc"
+    rotating_assembly(0.0, t_end=10.0).drop_vars("mean_v").to_netcdf(bare)
+    with pytest.raises(ParameterError, match="lacks \\['mean_v'\\]"):
+        movie_frames(bare, records_every=1.0)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bare.nc", "records.gif"]
