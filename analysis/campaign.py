@@ -107,14 +107,20 @@ def folder_failures(folder) -> list[tuple[int, str, str]]:
                   for key, e in seeds.items() if e.get("state") == "failed")
 
 
-def failures_note(folder) -> str | None:
-    """One line naming the failed seeds and where each stopped (None when none failed)."""
+def failures_note(folder, replaced=()) -> str | None:
+    """One line naming the failed seeds and where each stopped (None when none failed); the
+    seeds of ``replaced`` are read from another folder instead of being left out."""
     failed = folder_failures(folder)
     if not failed:
         return None
+    replaced = set(replaced)
     at = [f"seed {seed} ({check}{_stop_time(reason)})" for seed, check, reason in failed]
-    return (f"{len(failed)} seed(s) stopped by a failed check or an error, left out of the "
-            "tables: " + ", ".join(at))
+    out = [s for s, _, _ in failed if s not in replaced]
+    where = "left out of the tables" if not replaced else (
+        "read from a stand-in below" + (f", except seed(s) {', '.join(map(str, out))}, left "
+                                        "out of the tables" if out else ""))
+    return (f"{len(failed)} seed(s) stopped by a failed check or an error, {where}: "
+            + ", ".join(at))
 
 
 def _stop_time(reason: str) -> str:

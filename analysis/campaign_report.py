@@ -90,12 +90,13 @@ def folder_report(folder, rule: AssemblyRule, lag: float = SETTLE_LAG, timeline:
     folders ``extensions`` (:func:`analysis.extensions.load_extended`), and the seeds it
     lacks read from the folders ``fills`` (:func:`analysis.stand_ins.fill_replicas`)."""
     replicas, notes = load_extended(folder, extensions)
-    failed = failures_note(folder)
-    notes = notes + ([failed] if failed else [])
+    own = {seed for seed, _ in replicas}
+    filled = []
     if fills:
         from analysis.stand_ins import fill_replicas
         replicas, filled = fill_replicas(replicas, folder, fills)
-        notes += filled
+    failed = failures_note(folder, replaced={seed for seed, _ in replicas} - own)
+    notes = notes + ([failed] if failed else []) + filled
     if any(ds.sizes.get("gel") != 4 for _, ds in replicas):
         return many_gel_report(folder, replicas, notes, rule, lag, need, figures)
     results = seed_results(replicas, rule, lag)

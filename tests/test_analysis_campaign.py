@@ -182,6 +182,11 @@ def test_the_seeds_a_failed_check_stopped_are_named_with_their_check_and_time(tm
             "seed 4 (MemoryError), "
             "seed 5 (inverted_element, t = 812.5)")
     assert failures_note(tmp_path) == note
+    # seed 5 run on elsewhere and read from there (analysis.stand_ins): only seed 4 left out
+    assert failures_note(tmp_path, replaced=[5]) == (
+        "2 seed(s) stopped by a failed check or an error, read from a stand-in below, except "
+        "seed(s) 4, left out of the tables: seed 4 (MemoryError), seed 5 (inverted_element, "
+        "t = 812.5)")
     run(["campaign", str(tmp_path)])
     assert f"- {note}" in capsys.readouterr().out
 

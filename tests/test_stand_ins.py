@@ -33,7 +33,8 @@ def _folder(path, scene, overrides, seeds, failed=(), branched=None):
     for seed in failed:
         entries[str(seed)] = {"state": "failed", "file": f"row-seed{seed:04d}.nc",
                               "check": "inverted_element",
-                              "reason": "inverted element at t = 1500.5: gel 2"}
+                              "stop_reason": "stopped by a failed check at t = 1500.5: "
+                                             "stability check 'inverted_element' failed"}
     (path / "manifest.json").write_text(json.dumps(
         {"scene": scene, "overrides": overrides, "seeds": entries}))
     return path
@@ -70,7 +71,8 @@ def test_the_campaign_table_reads_the_stand_ins_beside_the_base(tmp_path, capsys
     run(["campaign", str(base), "--fill-from", str(fill)])
     out = capsys.readouterr().out
     assert "## colony: 2 replica(s) of 8 gels" in out
-    assert "- 1 seed(s) stopped by a failed check or an error" in out
+    assert ("- 1 seed(s) stopped by a failed check or an error, read from a stand-in below: "
+            "seed 0 (inverted_element, t = 1500.5)") in out
     assert "- seeds 0 stand in from colony-guard (adds gel.params.corner_guard=0.005)" in out
     assert "| seed 0 | 8 |" in out and "| seed 1 | 8 |" in out
     assert run(["campaign", "--compare", str(base), str(fill), "--fill-from", str(fill)]) == 2
