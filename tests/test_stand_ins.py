@@ -25,8 +25,8 @@ def _folder(path, scene, overrides, seeds, failed=(), branched=None):
         ds = grouped_row([ALONE, EIGHT] if seed != 9 else [ALONE, ALONE])
         ds.attrs["seed"] = seed
         if branched:
-            ds.attrs["branched_from"] = f"/runs/colony/x-seed{seed:04d}.nc.checkpoint at t = {branched}" \
-                f", corner guard on from t = {branched}"
+            ds.attrs["branched_from"] = (f"/runs/colony/x-seed{seed:04d}.nc.checkpoint at "
+                                         f"t = {branched}, corner guard on from t = {branched}")
         name = f"row-seed{seed:04d}.nc"
         ds.to_netcdf(path / name)
         entries[str(seed)] = {"state": "done", "file": name}
