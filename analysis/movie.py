@@ -13,8 +13,9 @@ campaigns): with ``records_every`` (``chemotaxis movie RUN --from-records T``) t
 are those records, one every ``T`` T0. Each gel is drawn as a square of side
 ``volume^(1/3)`` about its centroid, turned by its ``orientation``, and filled by its
 ``mean_v`` on one colour scale for the movie, on a plain floor: a sketch of where the gels
-are and when each fires (the waves round a pinwheel show as the fill running round the
-ring), not of their shape or of u in the solution, which the records do not hold.
+are and when each fires (with frames a few T0 apart, a wave shows as the fill running
+from gel to gel), not of their shape or of u in the solution, which the records do not
+hold.
 
 :func:`write_movie` writes an mp4 through ffmpeg when it finds one (:func:`ffmpeg_path`:
 ``ffmpeg`` on the PATH, else the binary that the ``imageio-ffmpeg`` wheel ships, which
@@ -230,10 +231,10 @@ def _figure(frames: MovieFrames):
         ax.set_xlim(frames.x[0], frames.x[-1])
         ax.set_ylim(frames.y[0], frames.y[-1])
     patches = []
+    outline = {"fill": False, "ec": "w", "lw": 1.5} if mesh is not None else {
+        "fill": True, "ec": "k", "lw": 0.6}   # from the records: filled by the gel's v
     for g, ring in enumerate(frames.outlines[0]):
-        patch = Polygon(ring if ring.size else np.zeros((1, 2)), closed=True,
-                        fill=mesh is None, ec="w" if mesh is not None else "k", lw=1.5 if mesh
-                        is not None else 0.6)
+        patch = Polygon(ring if ring.size else np.zeros((1, 2)), closed=True, **outline)
         if mesh is None:
             patch.set_facecolor(_colour(norm, frames.fill[0, g]))
         ax.add_patch(patch)
