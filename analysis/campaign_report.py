@@ -29,7 +29,8 @@ clusters against time (consecutive windows of 1000 T0) with the largest cluster 
 number of clusters averaged over seeds (min-max); every ring's verdict; the pinwheels per
 replica as a histogram; the settled count against ``need``; the times to the first pair, to
 clusters of two or three and to one cluster (:mod:`analysis.cluster_milestones`); where
-clusters part, at which bonds (:mod:`analysis.cluster_partings`); the pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
+clusters part, at which bonds (:mod:`analysis.cluster_partings`), and whether a line parts
+where its waves meet (:mod:`analysis.parting_waves`); the pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
 whether waves run along each cluster in a line, from the gels' firing order
 (:mod:`analysis.chain_waves`); with a folder of figures, every seed's clusters against time
 as ``<figures>/<folder>_clusters.png``.
@@ -128,7 +129,8 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     count (the same cluster partition at the end and ``lag`` before), the times to the first
     pair, to clusters of two or three and to one cluster
     (:mod:`analysis.cluster_milestones`), where clusters part and at which bonds
-    (:mod:`analysis.cluster_partings`), when any replica ends with a ring of four the
+    (:mod:`analysis.cluster_partings`) and whether a line parts where its waves meet
+    (:mod:`analysis.parting_waves`), when any replica ends with a ring of four the
     pinwheels' senses and whether neighbouring pinwheels turn like gears
     (:mod:`analysis.pinwheel_gears`), and the waves along every cluster in a line
     (:func:`analysis.chain_waves.chain_waves_text`); with a folder of ``figures``, the
@@ -153,6 +155,12 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     parts += ["", partings_text([p for (_, ds), r in zip(replicas, results)
                                  for p in partings(r, ds)],
                                 n_gels=sizes[0] if len(sizes) == 1 else None)]
+    from analysis.parting_waves import parting_waves, parting_waves_text
+    meet = parting_waves_text([w for (_, ds), r in zip(replicas, results)
+                               for w in parting_waves(ds, r)],
+                              n_gels=sizes[0] if len(sizes) == 1 else None)
+    if meet:
+        parts += ["", meet]
     if any(r.rings for r in results):
         from analysis.pinwheel_gears import gears_text
         parts += ["", gears_text(results)]

@@ -166,12 +166,14 @@ def breathing_gels(time, xy, *, half_width: float = 5.0, swell: float = 0.08,
 
 
 def grouped_row(groups_per_block, *, n_gel: int = 8, block: float = 1000.0, dt: float = 2.0,
-                first: float = 17.0, spacing: float = 18.0, side: float = 10.9) -> xr.Dataset:
+                first: float = 17.0, spacing: float = 18.0, side: float = 10.9,
+                lags=None) -> xr.Dataset:
     """A row of ``n_gel`` :func:`breathing_gels` along x, ``spacing`` apart from ``first``,
     gathered block by block: in block k (from ``k * block`` T0 on) the gels stand in the
     groups ``groups_per_block[k]`` (lists of gels), each group ``side`` apart centre to
     centre (touching while swollen) about its gels' mean start, a lone gel at its start.
-    The floor is ``[0, first + spacing * (n_gel - 1) + first] x [0, 2 first]``."""
+    The floor is ``[0, first + spacing * (n_gel - 1) + first] x [0, 2 first]``; ``lags``
+    (rad, per gel) as in :func:`breathing_gels`."""
     start = first + spacing * np.arange(n_gel)
     t = np.arange(0.0, block * len(groups_per_block) + 0.5 * dt, dt)
     x = np.empty((t.size, n_gel))
@@ -182,4 +184,4 @@ def grouped_row(groups_per_block, *, n_gel: int = 8, block: float = 1000.0, dt: 
             offsets = (np.arange(gels.size) - 0.5 * (gels.size - 1)) * side
             x[np.ix_(rows, gels)] = start[gels].mean() + offsets
     xy = np.stack([x, np.full_like(x, first)], axis=-1)
-    return breathing_gels(t, xy, box=(start[-1] + first, 2 * first))
+    return breathing_gels(t, xy, box=(start[-1] + first, 2 * first), lags=lags)
