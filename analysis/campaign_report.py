@@ -30,7 +30,8 @@ number of clusters averaged over seeds (min-max); every ring's verdict; the pinw
 replica as a histogram; the settled count against ``need``; the times to the first pair, to
 clusters of two or three and to one cluster (:mod:`analysis.cluster_milestones`); where
 clusters part, at which bonds (:mod:`analysis.cluster_partings`), and whether a line parts
-where its waves meet (:mod:`analysis.parting_waves`); the pinwheels' senses and whether neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
+where its waves meet (:mod:`analysis.parting_waves`); the pinwheels' senses and whether
+neighbours turn like gears (:mod:`analysis.pinwheel_gears`);
 whether waves run along each cluster in a line, from the gels' firing order
 (:mod:`analysis.chain_waves`); with a folder of figures, every seed's clusters against time
 as ``<figures>/<folder>_clusters.png``.
