@@ -139,7 +139,9 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
     (:func:`analysis.many_gel_figures.plot_cluster_timeline`)."""
     from analysis.chain_waves import chain_waves_text
     from analysis.cluster_milestones import milestones, milestones_markdown
+    from analysis.cluster_partings import partings, partings_text
     from analysis.many_gels import campaign_text, classify_clusters
+    from analysis.parting_waves import parting_waves, parting_waves_text
     results = [classify_clusters(ds, rule, lag=lag, label=f"seed {seed}") for seed, ds in replicas]
     sizes = sorted({int(ds.sizes["gel"]) for _, ds in replicas})
     t_end = max(float(ds["time"].values[-1]) for _, ds in replicas)
@@ -152,14 +154,11 @@ def many_gel_report(folder, replicas, notes, rule: AssemblyRule, lag: float = SE
               f"{rule.contact_gap:g} L0):", "",
               milestones_markdown(milestones(ds, r, rule.contact_gap)
                                   for (_, ds), r in zip(replicas, results))]
-    from analysis.cluster_partings import partings, partings_text
-    parts += ["", partings_text([p for (_, ds), r in zip(replicas, results)
-                                 for p in partings(r, ds)],
-                                n_gels=sizes[0] if len(sizes) == 1 else None)]
-    from analysis.parting_waves import parting_waves, parting_waves_text
-    meet = parting_waves_text([w for (_, ds), r in zip(replicas, results)
-                               for w in parting_waves(ds, r)],
-                              n_gels=sizes[0] if len(sizes) == 1 else None)
+    parted = [partings(r, ds) for (_, ds), r in zip(replicas, results)]
+    one_size = sizes[0] if len(sizes) == 1 else None
+    parts += ["", partings_text([p for found in parted for p in found], n_gels=one_size)]
+    meet = parting_waves_text([w for (_, ds), r, found in zip(replicas, results, parted)
+                               for w in parting_waves(ds, r, found)], n_gels=one_size)
     if meet:
         parts += ["", meet]
     if any(r.rings for r in results):

@@ -43,7 +43,8 @@ from gel_errors import ParameterError
 SCENE_KEYS = ("scene", "overrides", "scene_toml")
 
 
-def _manifest(folder) -> dict | None:
+def folder_manifest(folder) -> dict | None:
+    """An ensemble folder's ``manifest.json``, or None when it has none."""
     path = Path(folder) / "manifest.json"
     return json.loads(path.read_text()) if path.is_file() else None
 
@@ -52,7 +53,7 @@ def same_scene(folder_a, folder_b) -> bool:
     """Whether two ensemble folders ran the same scene with the same overrides (the
     manifests' ``scene``, ``overrides`` and ``scene_toml``); True when either has no
     manifest, since then only the records can tell (:func:`extend_replicas` checks them)."""
-    a, b = _manifest(folder_a), _manifest(folder_b)
+    a, b = folder_manifest(folder_a), folder_manifest(folder_b)
     if a is None or b is None:
         return True
     return all(a.get(key) == b.get(key) for key in SCENE_KEYS)

@@ -44,15 +44,7 @@ class PartingWaves:
     meetings: tuple[int, ...]       # the gels that fire after both neighbours
     cut_bonds: tuple[int, ...]      # the cuts as pair indices along the order
     at_meeting: tuple[bool, ...]    # per cut: is it a meeting bond?
-
-    @property
-    def chance(self) -> float:
-        """The probability that one cut at a random bond is a meeting bond."""
-        bonds = {k for m in self._positions() for k in (m - 1, m)}
-        return len(bonds) / max(len(self.order) - 1, 1)
-
-    def _positions(self) -> list[int]:
-        return [self.order.index(g) for g in self.meetings]
+    chance: float                   # probability that a cut at a random bond is a meeting bond
 
 
 def meeting_positions(lags) -> list[int]:
@@ -62,12 +54,15 @@ def meeting_positions(lags) -> list[int]:
     return [m for m in range(1, lags.size) if lags[m - 1] > 0 > lags[m]]
 
 
-def parting_waves(ds, result, min_size: int = 3) -> list[PartingWaves]:
+def parting_waves(ds, result, parted=None, min_size: int = 3) -> list[PartingWaves]:
     """The firing before every parting of a cluster in a line of at least ``min_size``
-    gels in one replica (its dataset ``ds`` and its N-gel ``result``)."""
+    gels in one replica (its dataset ``ds`` and its N-gel ``result``); ``parted``: its
+    partings, when already found (:func:`analysis.cluster_partings.partings`)."""
     windows = {float(w.t_end): w for w in result.windows}
     out = []
-    for p in partings(result, min_size=min_size):
+    for p in partings(result, min_size=min_size) if parted is None else parted:
+        if p.size < min_size:
+            continue
         before = windows[p.t_from]
         if not is_chain(p.gels, before.bonds):
             continue
@@ -82,7 +77,8 @@ def parting_waves(ds, result, min_size: int = 3) -> list[PartingWaves]:
         cuts = tuple(sorted(min(order.index(i), order.index(j)) for i, j in p.cut))
         out.append(PartingWaves(p.label, p.t_from, order, tuple(wave.lags),
                                 tuple(order[m] for m in meets), cuts,
-                                tuple(k in bonds for k in cuts)))
+                                tuple(k in bonds for k in cuts),
+                                len(bonds) / (len(order) - 1)))
     return out
 
 

@@ -18,17 +18,17 @@ under which model from when. Reads manifests and datasets only.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from analysis.extensions import folder_manifest
 from gel_errors import ParameterError
 
 
 def _manifest(folder) -> dict:
-    path = Path(folder) / "manifest.json"
-    if not path.is_file():
+    manifest = folder_manifest(folder)
+    if manifest is None:
         raise ParameterError("fill_from", str(folder), "an ensemble folder with a manifest.json")
-    return json.loads(path.read_text())
+    return manifest
 
 
 def _overrides(manifest) -> list[str]:
